@@ -1,0 +1,1 @@
+"""Calibration: the paper's model building (head modulus and contact stiffness) and engine tuning."""

@@ -1,0 +1,1 @@
+"""Comparison layer: metrics, paper reproduction tables, reports."""

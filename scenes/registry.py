@@ -1,0 +1,153 @@
+"""Registry of the paper's subjects, surfaces and drop scenarios.
+
+Subjects and surfaces are read from ``data/subjects.csv`` and ``data/surfaces.csv``
+(each value carries its provenance there). Scenarios are the paper's studies, tagged by
+study and table: the Aprica dummy on steel (Table 2), its +-25 % sensitivity cases
+(Tables 3-4), every age group and subject at 15 cm, 30 cm and 2 m on aluminium
+(Tables 5-9), and the 5-month head on concrete and hard foam (Table 11).
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import replace
+from functools import lru_cache
+from pathlib import Path
+
+from scenes.scene import DropScene, EngineSettings, Head, SceneError, Surface
+
+DATA_DIR = Path(__file__).resolve().parents[1] / "data"
+
+# command-line aliases: the paper's age-group names for its single-subject groups
+ALIASES = {"5mo": "P12M", "6mo": "P12M", "9mo": "P14M", "11mo": "P15F"}
+GROUPS = ("neonate", "5mo", "9mo", "11mo")
+NEONATES = ("P03M", "P05F", "P06M", "P07M", "P08M", "P13F")
+INFANT_HEIGHTS_M = (0.15, 0.30, 2.0)
+SOFT_SURFACE_HEIGHTS_M = (0.20, 0.30, 0.40, 0.60)  # Table 11
+APRICA_HEIGHT_M = 0.376                             # Methods 2, Table 2
+SENSITIVITY = 0.25                                  # +-25 % on E and R (Tables 3-4)
+
+
+@lru_cache(maxsize=None)
+def _subject_rows() -> dict[str, dict[str, str]]:
+    with open(DATA_DIR / "subjects.csv", newline="") as f:
+        return {r["name"]: r for r in csv.DictReader(f)}
+
+
+@lru_cache(maxsize=None)
+def _surface_rows() -> dict[str, dict[str, str]]:
+    with open(DATA_DIR / "surfaces.csv", newline="") as f:
+        return {r["name"]: r for r in csv.DictReader(f)}
+
+
+def subject_names() -> list[str]:
+    return list(_subject_rows()) + list(ALIASES)
+
+
+def canonical_subject(name: str) -> str:
+    name = ALIASES.get(name, name)
+    if name not in _subject_rows():
+        raise SceneError(f"unknown subject {name!r}; valid subjects: {', '.join(subject_names())}")
+    return name
+
+
+def subject_record(name: str) -> dict[str, str]:
+    """The subjects.csv row (values with provenance) of a subject or alias."""
+    return dict(_subject_rows()[canonical_subject(name)])
+
+
+def subject(name: str, stiffness_from: str = "table") -> Head:
+    """Head of a subject. ``stiffness_from='table'`` fixes k to subjects.csv's value
+    (when it has one); ``'materials'`` lets Eq. 2 derive k from E, R and the surface."""
+    r = subject_record(name)
+    k = r["stiffness_N_per_m1.5"]
+    fixed = float(k) if (k and stiffness_from == "table") else None
+    if stiffness_from not in ("table", "materials"):
+        raise SceneError(f"stiffness_from = {stiffness_from!r}; valid: 'table', 'materials'")
+    return Head(name=r["name"], mass_kg=float(r["mass_kg"]), radius_m=float(r["radius_m"]),
+                modulus_Pa=float(r["modulus_Pa"]), poisson=float(r["poisson"]),
+                stiffness_N_per_m1p5=fixed)
+
+
+def surface_names() -> list[str]:
+    return list(_surface_rows())
+
+
+def surface(name: str) -> Surface:
+    rows = _surface_rows()
+    if name == "aluminum":
+        name = "aluminium"
+    if name not in rows:
+        raise SceneError(f"unknown surface {name!r}; valid surfaces: {', '.join(rows)}")
+    r = rows[name]
+    return Surface(name=name, modulus_Pa=float(r["modulus_Pa"]), poisson=float(r["poisson"]),
+                   radius_m=math.inf if r["radius_m"] == "inf" else float(r["radius_m"]))
+
+
+def drop(subject_name: str, surface_name: str = "aluminium", height_m: float = 0.30,
+         settings: EngineSettings | None = None, tags: tuple[str, ...] = (), name: str | None = None) -> DropScene:
+    """A drop scene for a registry subject. On a surface other than aluminium the
+    head's k is re-derived from its materials (Eq. 2), as the paper did for Table 11."""
+    rigid_reference = surface_name in ("aluminium", "aluminum")
+    head = subject(subject_name, stiffness_from="table" if rigid_reference else "materials")
+    surf = surface(surface_name)
+    name = name or f"{head.name}_{surf.name}_{round(height_m * 100):d}cm"
+    return DropScene(name=name, head=head, surface=surf, height_m=height_m,
+                     settings=settings or EngineSettings(), tags=tuple(tags))
+
+
+def _build() -> dict[str, DropScene]:
+    out: dict[str, DropScene] = {}
+
+    def add(s: DropScene) -> None:
+        out[s.name] = s
+
+    base = drop("aprica", "steel", APRICA_HEIGHT_M, tags=("aprica", "dummy", "table2", "sensitivity_base"),
+                name="aprica_steel_base")
+    add(base)
+    for sign, label in ((1, "plus25"), (-1, "minus25")):
+        f = 1 + sign * SENSITIVITY
+        add(replace(base, name=f"aprica_steel_E_{label}", tags=("aprica", "dummy", "sensitivity", "table3"),
+                    head=replace(base.head, modulus_Pa=base.head.modulus_Pa * f)))
+        add(replace(base, name=f"aprica_steel_R_{label}", tags=("aprica", "dummy", "sensitivity", "table4"),
+                    head=replace(base.head, radius_m=base.head.radius_m * f)))
+    for subj in ("neonate",) + NEONATES + ("P12M", "P14M", "P15F"):
+        group = subject_record(subj)["group"]
+        for h in INFANT_HEIGHTS_M:
+            tags = ["infant", group, "aluminium", f"h{round(h * 100):d}cm"]
+            if subj == "neonate" or subj in NEONATES:
+                tags.append("neonate_individual" if subj in NEONATES else "group")
+                if h < 1.0:
+                    tags.append("table5" if h == 0.15 else "table6")
+                    if subj == "neonate":
+                        tags.append("table12")
+            else:
+                tags.append("group")
+                tags.append({0.15: "table7", 0.30: "table8", 2.0: "table9"}[h])
+                if h < 1.0:
+                    tags.append({"P12M": "table13", "P14M": "table14", "P15F": "table15"}[subj])
+            add(drop(subj, "aluminium", h, tags=tuple(tags)))
+    for surf in ("concrete", "hard_foam"):
+        for h in SOFT_SURFACE_HEIGHTS_M:
+            add(drop("P12M", surf, h, tags=("soft_surface", "5mo", surf, "table11")))
+    return out
+
+
+@lru_cache(maxsize=None)
+def _scenarios() -> dict[str, DropScene]:
+    return _build()
+
+
+def scenario_names(tag: str | None = None) -> list[str]:
+    return [n for n, s in _scenarios().items() if tag is None or tag in s.tags]
+
+
+def scenario(name: str) -> DropScene:
+    try:
+        return _scenarios()[name]
+    except KeyError:
+        raise SceneError(f"unknown scenario {name!r}; see scenes.registry.scenario_names()") from None
+
+
+def scenarios(tag: str | None = None) -> list[DropScene]:
+    return [s for s in _scenarios().values() if tag is None or tag in s.tags]
