@@ -1,0 +1,307 @@
+"""MuJoCo drop engine: a free sphere (the head) falling onto a plane.
+
+Scene (built with ``mujoco.MjSpec``): a free body with the head's mass and solid-sphere
+inertia 2/5 m R^2, one sphere geom (priority 1, so its solref/solimp/condim govern the
+contact), a plane, gravity ``scene.gravity_mps2``, and timestep/integrator/solver/cone/
+condim from ``scene.settings``. A touch sensor on a site enclosing the sphere reads the
+normal contact force (``efc_force``, the same number as ``mj_contactForce``).
+
+Start: the sphere centre is ``R + gap`` above the plane (gap = 1 mm by default) moving
+down at ``sqrt(v0^2 - 2 g gap)``, so that it reaches the plane at exactly ``v0`` in
+continuous time (with constant gravity the discrete velocity update is exact, the
+discrete position is off by g dt t/2, < 1e-9 m here). ``t_s`` is measured from the
+linearly interpolated instant the penetration crosses 0.
+
+Contact force law (single contact on a free body, condim 1 or elliptic cone), verified
+in tests/test_mujoco.py::
+
+    F = m d(x) (K d(x) x + B xdot + g),   negative solref (-S, -D): K = S/dmax^2, B = D/dmax
+
+so the spring part is ``m (d/dmax)^2 S x`` and gravity leaks in as ``m d g``. With a
+solimp width w >= the compression and a concave impedance shape (large power, small
+midpoint), ``(d/dmax)^2`` grows roughly like ``sqrt(x/w)`` and the law approximates
+Hertz ``k x^1.5``. ``S`` is per unit (effective) mass: the same force for a body of mass
+m' needs ``S' = S m / m'``.
+
+Sampling: ``mujoco.rollout`` records the state *after* step i and the sensors computed
+*during* step i, i.e. at the state before it; the engine pairs each force with the
+state it was computed from (initial state, states 0..n-2).
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+import mujoco
+from mujoco import rollout as mj_rollout
+
+from engines.base import EngineError, TimestepTooCoarseError, Trajectory
+from engines.hertz import peaks_gravity
+from scenes import DropScene
+from scenes.scene import SceneError
+
+GAP_M = 1e-3               # start gap between sphere and plane
+MIN_STEPS_PER_PULSE = 20   # below this the timestep cannot resolve the impact pulse
+DMAX = 0.5                 # impedance ceiling; the spring law only uses d/dmax, the
+                           # gravity leak m d g shrinks with dmax (0.5 g at 0.5)
+
+# Universal solimp shape (d0/dmax, width/d_hertz, midpoint, power) found by fitting the
+# scale-free problem (see calibration/mujoco_fit.py); used by the closed-form start map.
+SHAPE_SINGLE = (0.001, 1.0, 0.05, 3.0)
+
+_INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER, "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+                "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+                "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST}
+if hasattr(mujoco.mjtIntegrator, "mjINT_DISCRETE"):
+    _INTEGRATORS["discrete"] = mujoco.mjtIntegrator.mjINT_DISCRETE
+_SOLVERS = {"newton": mujoco.mjtSolver.mjSOL_NEWTON, "cg": mujoco.mjtSolver.mjSOL_CG,
+            "pgs": mujoco.mjtSolver.mjSOL_PGS}
+_CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+
+
+def _lookup(table: dict, value: str, field: str):
+    try:
+        return table[str(value).lower()]
+    except KeyError:
+        raise SceneError(f"EngineSettings.{field} = {value!r} is not a MuJoCo {field}; "
+                         f"valid: {', '.join(table)}") from None
+
+
+def impedance(x, solimp: Sequence[float]) -> np.ndarray:
+    """MuJoCo's solimp impedance d(x) at penetration x >= 0 (mj_makeImpedance)."""
+    d0, dmax, width, mid, power = (float(v) for v in solimp)
+    x = np.abs(np.asarray(x, float))
+    r = np.clip(x / width, 0.0, 1.0) if width > 0 else np.ones_like(x)
+    if power == 1:
+        y = r
+    else:
+        a = 1.0 / mid ** (power - 1) if mid > 0 else np.inf
+        b = 1.0 / (1 - mid) ** (power - 1) if mid < 1 else np.inf
+        with np.errstate(invalid="ignore", over="ignore"):
+            y = np.where(r <= mid, a * r ** power, 1.0 - b * (1.0 - r) ** power)
+        y = np.where(r <= 0, 0.0, np.where(r >= 1, 1.0, y))
+    return d0 + y * (dmax - d0)
+
+
+def contact_force_law(x, xdot, mass_kg: float, solref: Sequence[float], solimp: Sequence[float],
+                      g: float = 9.81) -> np.ndarray:
+    """Normal force MuJoCo should produce at penetration x, rate xdot (x > 0 in contact)."""
+    x = np.asarray(x, float)
+    xdot = np.asarray(xdot, float)
+    d = impedance(x, solimp)
+    dmax = float(solimp[1])
+    if solref[0] < 0:
+        K, B = -solref[0] / dmax ** 2, -solref[1] / dmax
+    else:
+        tc, z = solref
+        K, B = 1.0 / (dmax ** 2 * tc ** 2 * z ** 2), 2.0 / (dmax * tc)
+    f = mass_kg * d * (K * d * x + B * xdot + g)
+    return np.where(x > 0, np.maximum(f, 0.0), 0.0)
+
+
+def hertz_start_params(k: float, m: float, d_m: float, shape: Sequence[float] = SHAPE_SINGLE,
+                       damping: float = 0.0, dmax: float = DMAX) -> tuple[tuple[float, float], tuple]:
+    """Closed-form start map (k, m, Hertz compression d) -> (solref, solimp).
+
+    solimp = (d0r*dmax, dmax, c*d, midpoint, power) from the universal ``shape``;
+    S matches the Hertz work to compression d:
+    ``m S int_0^d (imp(x)/dmax)^2 x dx = (2/5) k d^(5/2)``, so both laws store the same
+    energy at d (same max compression, gravity leak aside). Returns (solref, solimp).
+    """
+    d0r, c, mid, power = shape
+    solimp = (max(1e-4, d0r * dmax), dmax, c * d_m, mid, power)
+    xs = np.linspace(0.0, d_m, 2001)
+    phi = (impedance(xs, solimp) / dmax) ** 2
+    integral = float(np.trapezoid(phi * xs, xs))
+    S = 0.4 * k * d_m ** 2.5 / (m * integral)
+    return (-S, -float(damping)), solimp
+
+
+def default_params(scene: DropScene) -> tuple[tuple[float, float], tuple]:
+    """Uncalibrated default: the closed-form start map at the scene's own Hertz compression."""
+    p = peaks_gravity(scene.mass_kg, scene.stiffness_N_per_m1p5, scene.v0_mps, scene.gravity_mps2)
+    return hertz_start_params(scene.stiffness_N_per_m1p5, scene.mass_kg, float(p.max_compression_m))
+
+
+def build_spec(scene: DropScene, solref, solimp, margin: float = 0.0, gap_m: float = GAP_M) -> mujoco.MjSpec:
+    """The drop scene as an MjSpec (sphere centre at R + gap, at rest; velocity set by caller)."""
+    st = scene.settings
+    m, R = scene.mass_kg, scene.head.radius_m
+    spec = mujoco.MjSpec()
+    spec.modelname = f"drop_{scene.name}"
+    spec.option.timestep = st.timestep_s
+    spec.option.gravity = [0.0, 0.0, -scene.gravity_mps2]
+    spec.option.integrator = _lookup(_INTEGRATORS, st.integrator, "integrator")
+    spec.option.solver = _lookup(_SOLVERS, st.solver, "solver")
+    spec.option.cone = _lookup(_CONES, st.cone, "cone")
+    floor = spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1])
+    floor.condim = st.condim
+    body = spec.worldbody.add_body(name="head", pos=[0, 0, R + gap_m])
+    body.add_freejoint(name="free")
+    body.explicitinertial = True
+    body.mass = m
+    body.inertia = [0.4 * m * R * R] * 3
+    geom = body.add_geom(name="head_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[R, 0, 0])
+    geom.mass = m
+    geom.condim = st.condim
+    geom.priority = 1
+    geom.solref = list(solref)
+    geom.solimp = list(solimp)
+    geom.margin = margin
+    site = body.add_site(name="touch", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[1.5 * R, 0, 0])
+    spec.add_sensor(name="normal_force", type=mujoco.mjtSensor.mjSENS_TOUCH,
+                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
+    return spec
+
+
+def _check_params(solref, solimp) -> None:
+    if len(solref) != 2 or len(solimp) != 5 or not all(math.isfinite(float(v)) for v in (*solref, *solimp)):
+        raise EngineError(f"mujoco: solref must be 2 finite numbers and solimp 5, got {solref!r}, {solimp!r}")
+
+
+class MujocoEngine:
+    """MuJoCo free-sphere drop (see module docstring).
+
+    Parameters come from, in order of precedence: ``solref``/``solimp`` given here,
+    ``scene.settings.options['solref'/'solimp']``, else :func:`default_params` (the
+    closed-form Hertz start map for that scene, calibrated for nothing). ``check_timestep``
+    (default True) raises :class:`TimestepTooCoarseError` below ``MIN_STEPS_PER_PULSE``
+    steps per analytic Hertz pulse.
+    """
+
+    name = "mujoco"
+
+    def __init__(self, solref=None, solimp=None, margin: float = 0.0, gap_m: float = GAP_M,
+                 check_timestep: bool = True, **kw: Any):
+        self.solref = None if solref is None else tuple(float(v) for v in solref)
+        self.solimp = None if solimp is None else tuple(float(v) for v in solimp)
+        self.margin = float(margin)
+        self.gap_m = float(gap_m)
+        self.check_timestep = bool(check_timestep)
+        self.extra = dict(kw)
+
+    # ---------------------------------------------------------------------------------
+    def resolve_params(self, scene: DropScene) -> tuple[tuple, tuple, str]:
+        opts = dict(scene.settings.options or {})
+        dref, dimp = default_params(scene)
+        solref, src_r = (self.solref, "engine") if self.solref is not None else \
+            ((tuple(opts["solref"]), "scene.options") if "solref" in opts else (dref, "default_start_map"))
+        solimp, src_i = (self.solimp, "engine") if self.solimp is not None else \
+            ((tuple(opts["solimp"]), "scene.options") if "solimp" in opts else (dimp, "default_start_map"))
+        solref = tuple(float(v) for v in solref)
+        solimp = tuple(float(v) for v in solimp)
+        _check_params(solref, solimp)
+        return solref, solimp, f"solref:{src_r},solimp:{src_i}"
+
+    def check_resolution(self, scene: DropScene) -> float:
+        """Raise TimestepTooCoarseError if dt cannot resolve the Hertz pulse; returns the pulse width."""
+        p = peaks_gravity(scene.mass_kg, scene.stiffness_N_per_m1p5, scene.v0_mps, scene.gravity_mps2)
+        tau = float(p.pulse_width_s)
+        dt = scene.settings.timestep_s
+        if self.check_timestep and tau / dt < MIN_STEPS_PER_PULSE:
+            raise TimestepTooCoarseError(
+                f"mujoco: timestep {dt:.3g} s gives only {tau / dt:.1f} steps over the analytic Hertz pulse "
+                f"width {tau * 1e3:.3f} ms of scene {scene.name!r}; at least {MIN_STEPS_PER_PULSE} are needed. "
+                f"Fix: use EngineSettings(timestep_s <= {tau / MIN_STEPS_PER_PULSE:.2g}) (e.g. 1e-4 s).")
+        return tau
+
+    def n_steps(self, scene: DropScene, tau: float) -> int:
+        st = scene.settings
+        v_start = self.start_velocity(scene)
+        t_gap = (v_start - math.sqrt(v_start ** 2 + 2 * scene.gravity_mps2 * self.gap_m)) / -scene.gravity_mps2 \
+            if self.gap_m > 0 else 0.0
+        dur = st.duration_s if st.duration_s is not None else 3.0 * tau
+        return int(math.ceil((t_gap + dur) / st.timestep_s)) + 1
+
+    def start_velocity(self, scene: DropScene) -> float:
+        v2 = scene.v0_mps ** 2 - 2 * scene.gravity_mps2 * self.gap_m
+        if v2 <= 0:
+            raise SceneError(f"mujoco: gap {self.gap_m} m exceeds the drop height {scene.drop_height_m} m")
+        return math.sqrt(v2)
+
+    def build(self, scene: DropScene, solref, solimp) -> mujoco.MjModel:
+        return build_spec(scene, solref, solimp, self.margin, self.gap_m).compile()
+
+    def initial_state(self, model: mujoco.MjModel, scene: DropScene) -> np.ndarray:
+        data = mujoco.MjData(model)
+        data.qvel[2] = -self.start_velocity(scene)
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state = np.empty(mujoco.mj_stateSize(model, spec))
+        mujoco.mj_getState(model, data, state, spec)
+        return state
+
+    # ---------------------------------------------------------------------------------
+    def simulate(self, scene: DropScene) -> Trajectory:
+        solref, solimp, src = self.resolve_params(scene)
+        tau = self.check_resolution(scene)
+        model = self.build(scene, solref, solimp)
+        return self.run_models(scene, [model], tau, info_extra={"params_source": src})[0]
+
+    def run_models(self, scene: DropScene, models: list, tau: float | None = None,
+                   info_extra: dict | None = None, nthread: int | None = None,
+                   raise_errors: bool = True) -> list:
+        """Roll out one scene on several models (same scene, different contact params)
+        with ``mujoco.rollout``; returns a list of Trajectory (or EngineError when
+        ``raise_errors`` is False)."""
+        if tau is None:
+            tau = self.check_resolution(scene)
+        n = self.n_steps(scene, tau)
+        x0 = self.initial_state(models[0], scene)
+        nthread = nthread or 1
+        datas = [mujoco.MjData(models[0]) for _ in range(nthread)]
+        states, sens = mj_rollout.rollout(models, datas, x0[None, :], nstep=n)
+        warn = sum(int(dd.warning[mujoco.mjtWarning.mjWARN_BADQACC].number) for dd in datas)
+        out = []
+        for i, model in enumerate(models):
+            try:
+                tr = self._trajectory(scene, model, x0, states[i], sens[i], tau, warn)
+                if info_extra:
+                    tr.info.update(info_extra)
+                out.append(tr)
+            except EngineError as e:
+                if raise_errors:
+                    raise
+                out.append(e)
+        return out
+
+    def _trajectory(self, scene, model, x0, states, sens, tau, warn) -> Trajectory:
+        m, R = scene.mass_kg, scene.head.radius_m
+        # pair sensors of step i with the state before step i
+        st = np.vstack([x0[None, :], states[:-1]])
+        t = st[:, 0]
+        z = st[:, 1 + 2]             # qpos = [x y z qw qx qy qz]
+        vz = st[:, 1 + 7 + 2]        # qvel = [vx vy vz wx wy wz]
+        F = sens[:, 0].copy()
+        if not (np.all(np.isfinite(st)) and np.all(np.isfinite(F))) or warn:
+            raise EngineError(f"mujoco: simulation of {scene.name!r} went non-finite (or MuJoCo reset it after a "
+                              f"bad acceleration); solref/solimp too stiff for dt={scene.settings.timestep_s} s?")
+        x = R - z
+        if np.any(z < 0) or np.any(x > R):
+            i = int(np.argmax((z < 0) | (x > R)))
+            raise EngineError(f"mujoco: the head tunnelled into the plane in {scene.name!r}: penetration "
+                              f"{x[i] * 1e3:.2f} mm >= radius {R * 1e3:.1f} mm at t={t[i] * 1e3:.2f} ms; "
+                              "the contact is far too soft (solref S or solimp) for this impact")
+        inside = x > 0
+        if not inside.any():
+            raise EngineError(f"mujoco: the head never touched the plane in {scene.name!r}")
+        i1 = int(np.argmax(inside))
+        if i1 == 0:
+            raise EngineError("mujoco: the head starts in contact; use a positive gap")
+        t_c = t[i1 - 1] + (t[i1] - t[i1 - 1]) * (0 - x[i1 - 1]) / (x[i1] - x[i1 - 1])
+        if not (~inside[i1:]).any():
+            raise EngineError(f"mujoco: no rebound within the simulated {t[-1] - t_c:.4f} s after contact in "
+                              f"{scene.name!r} (max penetration {x.max() * 1e3:.2f} mm); the contact is too soft "
+                              "or dissipative, or duration_s too short")
+        info = {"mujoco_version": mujoco.__version__, "solref": list(map(float, model.geom_solref[1])),
+                "solimp": list(map(float, model.geom_solimp[1])), "margin": self.margin,
+                "condim": int(scene.settings.condim), "cone": scene.settings.cone,
+                "integrator": scene.settings.integrator, "solver": scene.settings.solver,
+                "timestep_s": scene.settings.timestep_s, "gap_m": self.gap_m,
+                "start": "sphere 1 gap above the plane, v = sqrt(v0^2 - 2 g gap): touches down at v0",
+                "v_start_mps": self.start_velocity(scene), "v0_mps": scene.v0_mps,
+                "hertz_pulse_width_s": tau, "n_steps": len(t), "mass_kg": m, "radius_m": R,
+                "stiffness_N_per_m1p5": scene.stiffness_N_per_m1p5}
+        return Trajectory(t_s=t - t_c, x_m=x, v_mps=-vz, a_mps2=F / m, force_N=F, mass_kg=m,
+                          engine=self.name, scene=scene.name, contact_gravity=True, info=info)
