@@ -1,0 +1,215 @@
+"""Tuned engines over the scenario registry: departures from Hertz and from the infant data.
+
+For each engine, scenarios are grouped by their Hertz law (mass, k); one calibration per
+group (multi-height over the group's heights, single-height when it has one) is made at
+the run's timestep, then every scenario of the group is simulated with it. Each scenario
+yields tidy rows per metric against the like-for-like Hertz reference (gravity during
+contact) and, where the paper has one, against the infant test mean (+- SD corridor).
+"""
+from __future__ import annotations
+
+import importlib
+import time
+from collections import defaultdict
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+from compare import io
+from compare.metrics import curve_rms_pct, metrics
+from compare.reproduce import load
+from engines.hertz import HertzEngine
+from scenes import G_MPS2, registry
+
+TIMESTEP_S = 1e-4
+METRICS = ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "time_to_peak_ms", "peak_force_N", "hic15")
+QUICK_SCENARIOS = ("aprica_steel_base", "neonate_aluminium_15cm", "neonate_aluminium_30cm", "P14M_aluminium_30cm")
+
+# engine name -> "module:function"; function(scenes: list[DropScene], timestep_s) -> (Engine, params dict)
+TUNERS = {
+    "mujoco": "compare.tuned:mujoco_for",
+    "pybullet": "compare.tuned:pybullet_for",
+}
+
+
+def available() -> list[str]:
+    out = ["hertz"]
+    for name, spec in TUNERS.items():
+        try:
+            importlib.import_module(spec.split(":")[0])
+            importlib.import_module({"mujoco": "mujoco", "pybullet": "pybullet"}[name])
+            out.append(name)
+        except Exception:
+            pass
+    return out
+
+
+def _tuner(name: str) -> Callable:
+    if name not in TUNERS:
+        raise ValueError(f"unknown engine {name!r}; available: hertz, {', '.join(TUNERS)}")
+    mod, fn = TUNERS[name].split(":")
+    return getattr(importlib.import_module(mod), fn)
+
+
+def _test_refs() -> dict:
+    """scenario -> quantity -> (mean, sd, table) for the 'all directions' test rows."""
+    inf = load("infant_drop_tests")
+    inf = inf[(inf.kind == "test") & (inf.direction == "all")]
+    out: dict = defaultdict(dict)
+    for _, r in inf.iterrows():
+        scen = f"{registry.canonical_subject(r.subject)}_aluminium_{round(r.height_m * 100):d}cm"
+        out[scen][r.quantity] = (r["mean"], r["sd"], r.table)
+    ap = load("aprica_dummy")
+    for _, r in ap[(ap.kind == "test") & (ap.case == "base") & (ap.quantity != "restitution")].iterrows():
+        out["aprica_steel_base"][r.quantity] = (r.value, np.nan, r.table)
+    return out
+
+
+def select_scenarios(quick: bool, subjects) -> list:
+    if quick:
+        sc = [registry.scenario(n) for n in QUICK_SCENARIOS]
+    else:
+        sc = registry.scenarios()
+    if subjects:
+        want = {registry.canonical_subject(s) for s in subjects}
+        sc = [s for s in sc if s.head.name in want]
+    return sc
+
+
+def run_engine(name: str, quick: bool = False, subjects=None, timestep_s: float = TIMESTEP_S,
+               progress: Callable[[str], None] = lambda m: None) -> dict:
+    """Calibrate and run one engine over the selected scenarios; never raises per case."""
+    tuner = _tuner(name)
+    scen = [s.with_settings(timestep_s=timestep_s) for s in select_scenarios(quick, subjects)]
+    groups: dict = defaultdict(list)
+    for s in scen:
+        groups[(s.head.name, s.surface.name, round(s.stiffness_N_per_m1p5, 6), s.head.mass_kg)].append(s)
+    refs = _test_refs()
+    rows, failures, params = [], [], []
+    hertz = HertzEngine(contact_gravity=True)
+    n_done, n_all = 0, len(scen)
+    for key, members in groups.items():
+        t0 = time.perf_counter()
+        try:
+            engine, p = tuner(members, timestep_s)
+            p = dict(p, group="/".join(map(str, key[:2])), heights_m=sorted({m.drop_height_m for m in members}),
+                     calibration_wall_s=round(time.perf_counter() - t0, 3))
+            params.append(p)
+        except Exception as e:
+            for s in members:
+                failures.append({"case": s.name, "engine": name, "stage": "calibration", "error": f"{type(e).__name__}: {e}"})
+            n_done += len(members)
+            progress(f"[{name}] calibration for {key[0]} on {key[1]} FAILED: {e}")
+            continue
+        for s in members:
+            n_done += 1
+            progress(f"[{name}] {n_done}/{n_all} {s.name}")
+            try:
+                tr = engine.simulate(s)
+                ref = hertz.simulate(s)
+                m, mh = metrics(tr), metrics(ref)
+                m["curve_rms_pct"], mh["curve_rms_pct"] = curve_rms_pct(tr, ref), 0.0
+            except Exception as e:
+                failures.append({"case": s.name, "engine": name, "stage": "simulate", "error": f"{type(e).__name__}: {e}"})
+                continue
+            for q in METRICS + ("curve_rms_pct",):
+                rows.append({"case": s.name, "engine": name, "metric": q, "value": m[q], "reference": mh[q],
+                             "reference_kind": "hertz", "diff_pct": (m[q] / mh[q] - 1) * 100 if q != "curve_rms_pct" else m[q],
+                             "in_corridor": pd.NA, "group": p["group"]})
+                if q in refs.get(s.name, {}):
+                    mean, sd, table = refs[s.name][q]
+                    inside = pd.NA if np.isnan(sd) else bool(mean - sd <= m[q] <= mean + sd)
+                    rows.append({"case": s.name, "engine": name, "metric": q, "value": m[q], "reference": mean,
+                                 "reference_kind": f"test ({table})", "diff_pct": (m[q] / mean - 1) * 100,
+                                 "in_corridor": inside, "group": p["group"]})
+    return {"rows": pd.DataFrame(rows), "failures": failures, "params": params}
+
+
+def _hertz_rows_for_glance(rep) -> tuple[float, float]:
+    t = rep[rep.table.isin(["Table 5", "Table 6", "Table 7", "Table 8"]) & rep.test_sd.notna() & (rep.direction == "all")]
+    inside = t.in_corridor_gravity.astype(bool)
+    return 0.0, float(inside.mean() * 100) if len(t) else float("nan")
+
+
+def at_a_glance_md(rep, eng_df) -> str:
+    from compare.report import md_table
+    rows = []
+    if rep is not None:
+        _, share = _hertz_rows_for_glance(rep)
+        rows.append({"engine": "hertz (reference, gravity on)", "worst departure from Hertz [%]": 0.0,
+                     "median departure from Hertz [%]": 0.0, "share of rows inside infant corridors [%]": share})
+    if eng_df is not None and len(eng_df):
+        for eng, d in eng_df.groupby("engine"):
+            h = d[(d.reference_kind == "hertz") & d.metric.isin(["peak_accel_g", "pulse_width_ms", "max_compression_mm"])]
+            c = d[d.in_corridor.notna()]
+            rows.append({"engine": eng, "worst departure from Hertz [%]": float(h.diff_pct.abs().max()),
+                         "median departure from Hertz [%]": float(h.diff_pct.abs().median()),
+                         "share of rows inside infant corridors [%]": float(c.in_corridor.astype(bool).mean() * 100) if len(c) else float("nan")})
+    txt = md_table(pd.DataFrame(rows), ".3g")
+    return txt + ("\n\nDepartures from Hertz are over peak acceleration, pulse width and max compression, every "
+                  "scenario run; corridors are test mean +- 1 SD of Tables 5-8 (peak acceleration and pulse width).")
+
+
+def params_md(params: list[dict]) -> str:
+    from compare.report import md_table
+    return md_table(pd.DataFrame(params).astype(str))
+
+
+def engines_md(eng_df: pd.DataFrame, failures: list[dict]) -> str:
+    from compare.report import md_table
+    h = eng_df[eng_df.reference_kind == "hertz"]
+    piv = h.pivot_table(index=["case", "engine"], columns="metric", values="diff_pct", aggfunc="first").reset_index()
+    out = ["### Departure from Hertz (% unless curve_rms_pct, which is % of peak)", "", md_table(piv.round(3)), ""]
+    summ = h.groupby(["engine", "metric"]).diff_pct.agg(worst=lambda s: s.abs().max(), median=lambda s: s.abs().median()).reset_index()
+    out += ["### Worst and median |departure| per engine and metric", "", md_table(summ.round(3)), ""]
+    t = eng_df[eng_df.reference_kind.str.startswith("test")]
+    if len(t):
+        out += ["### Against the infant test means (corridor = mean +- SD)", "",
+                md_table(t[["case", "engine", "metric", "value", "reference", "reference_kind", "diff_pct", "in_corridor"]].round(3)), ""]
+    out += ["![engines](figures/engines_accel.png)", "", "![force-compression](figures/engines_force_compression.png)", ""]
+    if failures:
+        out += ["### Failed cases", "", md_table(pd.DataFrame(failures)), ""]
+    return "\n".join(out)
+
+
+def figures(out_dir, eng_df: pd.DataFrame) -> None:
+    """Acceleration overlays and force-compression curves for a few scenarios."""
+    import matplotlib.pyplot as plt
+    from compare.report import ENGINE_COLOURS
+    cases = [c for c in QUICK_SCENARIOS if c in set(eng_df.case)]
+    engines = sorted(set(eng_df.engine))
+    fig, axs = plt.subplots(1, max(len(cases), 1), figsize=(4 * max(len(cases), 1), 3.5), squeeze=False)
+    fig2, axs2 = plt.subplots(1, max(len(cases), 1), figsize=(4 * max(len(cases), 1), 3.5), squeeze=False)
+    for i, c in enumerate(cases):
+        s = registry.scenario(c).with_settings(timestep_s=TIMESTEP_S)
+        ref = HertzEngine(contact_gravity=True).simulate(s)
+        axs[0, i].plot(ref.t_s * 1e3, ref.a_mps2 / G_MPS2, color=ENGINE_COLOURS["hertz"], label="Hertz")
+        axs2[0, i].plot(ref.x_m * 1e3, ref.force_N, color=ENGINE_COLOURS["hertz"], label="Hertz")
+        for e in engines:
+            try:
+                engine, _ = _tuner(e)([s], TIMESTEP_S)
+                tr = engine.simulate(s)
+            except Exception:
+                continue
+            sel = (tr.t_s > -1e-3) & (tr.t_s < ref.t_s[-1] * 1.3)
+            axs[0, i].plot(tr.t_s[sel] * 1e3, tr.a_mps2[sel] / G_MPS2, "--", color=ENGINE_COLOURS.get(e), label=e)
+            axs2[0, i].plot(tr.x_m[sel] * 1e3, tr.force_N[sel], "--", color=ENGINE_COLOURS.get(e), label=e)
+        axs[0, i].set(title=c, xlabel="time since contact [ms]", ylabel="head acceleration [g]")
+        axs2[0, i].set(title=c, xlabel="compression [mm]", ylabel="contact force [N]", xlim=(0, None))
+        axs[0, i].grid(alpha=0.3); axs2[0, i].grid(alpha=0.3)
+        axs[0, i].legend(fontsize=7); axs2[0, i].legend(fontsize=7)
+    io.save_figure(out_dir / "figures" / "engines_accel.png", fig)
+    io.save_figure(out_dir / "figures" / "engines_force_compression.png", fig2)
+
+
+def console_summary(summary: pd.DataFrame, eng_df: pd.DataFrame) -> str:
+    lines = ["engine      rows  worst|dev from Hertz| %  (peak, pulse, compression)"]
+    if eng_df is not None and len(eng_df):
+        for eng, d in eng_df.groupby("engine"):
+            h = d[(d.reference_kind == "hertz") & d.metric.isin(["peak_accel_g", "pulse_width_ms", "max_compression_mm"])]
+            lines.append(f"{eng:<10} {len(d):5d}  {h.diff_pct.abs().max():8.3f}")
+    hz = summary[summary.engine == "hertz_eq1"]
+    pm = hz[hz.reference_kind.str.startswith("paper_model")]
+    lines.append(f"hertz_eq1  {len(hz):5d}  vs paper model: median |diff| {pm.diff_pct.abs().median():.3f} %")
+    return "\n".join(lines)

@@ -1,0 +1,75 @@
+"""Atomic output: every file is written to a temporary sibling and renamed into place,
+so a killed run never leaves a half-written file that looks complete."""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+
+def _atomic(path: Path, write) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def write_text(path: Path, text: str) -> Path:
+    return _atomic(path, lambda f: f.write(text.encode("utf-8")))
+
+
+def write_json(path: Path, obj: Any) -> Path:
+    return write_text(path, json.dumps(obj, indent=2, sort_keys=False, default=_json_default) + "\n")
+
+
+def write_csv(path: Path, df) -> Path:
+    return write_text(path, df.to_csv(index=False, float_format="%.10g"))
+
+
+def save_figure(path: Path, fig) -> Path:
+    import matplotlib.pyplot as plt
+
+    def w(f):
+        fig.savefig(f, format="png", dpi=110, bbox_inches="tight", metadata={"Software": None})
+    try:
+        return _atomic(path, w)
+    finally:
+        plt.close(fig)
+
+
+def check_writable(out_dir: Path) -> Path:
+    """Create out_dir and prove it is writable, or raise a clear error."""
+    out_dir = Path(out_dir)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=out_dir, prefix=".probe", delete=True)
+        probe.close()
+    except OSError as e:
+        raise SystemExit(f"error: output directory {str(out_dir)!r} is not writable ({e.strerror}); "
+                         "choose another with --out DIR") from None
+    return out_dir
+
+
+def _json_default(o):
+    import numpy as np
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")

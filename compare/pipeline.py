@@ -1,0 +1,185 @@
+"""The run_all pipeline: each step isolated so that one failure never loses the others."""
+from __future__ import annotations
+
+import sys
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from calibration import paper_model
+from compare import engine_runs, io, report
+from compare.reproduce import reproduction_table, table_average_check
+from scenes import registry
+
+SUMMARY_COLUMNS = ["case", "engine", "metric", "value", "reference", "reference_kind", "diff_pct"]
+
+
+def _progress(enabled: bool, msg: str) -> None:
+    if enabled:
+        print(msg, file=sys.stderr, flush=True)
+
+
+def summary_from_reproduction(rep: pd.DataFrame) -> pd.DataFrame:
+    """Hertz rows of summary.csv: both variants vs the paper's model value and the test mean."""
+    rows = []
+    for _, r in rep.drop_duplicates(["scenario", "direction", "quantity", "table"]).iterrows():
+        case = r.scenario if r.direction == "all" else f"{r.scenario}:{r.direction}"
+        for eng, col in (("hertz", "ours_gravity"), ("hertz_eq1", "ours_eq1")):
+            for kind, ref in (("paper_model", r.paper_model), (r.test_kind if isinstance(r.test_kind, str) else "test", r.test_mean)):
+                if pd.isna(ref):
+                    continue
+                rows.append((case, eng, r.quantity, r[col], ref, f"{kind} ({r.table})", (r[col] / ref - 1) * 100))
+    df = pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
+    return df.drop_duplicates(["case", "engine", "metric", "reference_kind"]).reset_index(drop=True)
+
+
+def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: bool = True) -> dict:
+    out = Path(out)
+    steps: list[dict] = []
+    results: dict = {}
+
+    def step(name, fn):
+        t0 = time.perf_counter()
+        _progress(progress, f"[run_all] {name} ...")
+        try:
+            results[name] = fn()
+            steps.append({"step": name, "status": "ok", "wall_s": round(time.perf_counter() - t0, 3)})
+        except Exception as e:  # one failing step never loses the others
+            steps.append({"step": name, "status": "failed", "error": f"{type(e).__name__}: {e}",
+                          "traceback": traceback.format_exc(limit=5), "wall_s": round(time.perf_counter() - t0, 3)})
+            _progress(progress, f"[run_all] {name} FAILED: {type(e).__name__}: {e}")
+        return results.get(name)
+
+    rep = step("reproduction", reproduction_table)
+    if rep is not None:
+        io.write_csv(out / "reproduction.csv", rep)
+        results["checks"] = table_average_check(rep)
+    mb = step("model_building", lambda: pd.DataFrame(paper_model.model_building_table()))
+    if mb is not None:
+        io.write_csv(out / "model_building.csv", mb)
+    rng = step("range_estimate", lambda: pd.DataFrame(
+        [r for s in ("P03M", "neonate", "P12M", "P14M", "P15F") for r in paper_model.range_estimate(s)]))
+    if rng is not None:
+        io.write_csv(out / "range_estimate.csv", rng)
+
+    engine_list = engines if engines is not None else engine_runs.available()
+    eng_frames, eng_failures, eng_params = [], [], []
+    for name in engine_list:
+        if name in ("hertz", "hertz_eq1"):
+            continue
+        res = step(f"engine:{name}", lambda name=name: engine_runs.run_engine(
+            name, quick=quick, subjects=subjects, progress=lambda m: _progress(progress, m)))
+        if res is not None:
+            eng_frames.append(res["rows"])
+            eng_failures.extend(res["failures"])
+            eng_params.extend(res.get("params", []))
+            if res["failures"]:
+                steps[-1]["status"] = "partial"
+                steps[-1]["error"] = f"{len(res['failures'])} case(s) failed"
+    eng_df = pd.concat(eng_frames, ignore_index=True) if eng_frames else pd.DataFrame(columns=SUMMARY_COLUMNS)
+    if eng_failures:
+        io.write_csv(out / "engine_failures.csv", pd.DataFrame(eng_failures))
+    if eng_params:
+        io.write_json(out / "engine_parameters.json", eng_params)
+
+    for fig_name, fn in (("fig:aprica_history", lambda: report.fig_aprica_history(out)),
+                         ("fig:age_properties", lambda: report.fig_age_properties(out, mb)),
+                         ("fig:table11", lambda: report.fig_table11(out, rep)),
+                         ("fig:corridors", lambda: report.fig_corridors(out, rep)),
+                         ("fig:2m", lambda: report.fig_2m(out))):
+        if (mb is None and "age" in fig_name) or (rep is None and fig_name in ("fig:table11", "fig:corridors")):
+            continue
+        step(fig_name, fn)
+    if eng_frames:
+        step("fig:engines", lambda: engine_runs.figures(out, eng_df))
+
+    summary = pd.concat([summary_from_reproduction(rep) if rep is not None else pd.DataFrame(columns=SUMMARY_COLUMNS),
+                         eng_df[SUMMARY_COLUMNS] if len(eng_df) else pd.DataFrame(columns=SUMMARY_COLUMNS)],
+                        ignore_index=True)
+    summary = summary.sort_values(["case", "engine", "metric", "reference_kind"], kind="mergesort").reset_index(drop=True)
+    io.write_csv(out / "summary.csv", summary)
+    if len(eng_df):
+        io.write_csv(out / "engine_rows.csv", eng_df)
+
+    inc = None
+    if rep is not None and mb is not None:
+        inc = step("inconsistencies", lambda: report.computed_inconsistencies(rep, mb))
+        if inc is not None:
+            io.write_csv(out / "inconsistencies_measured.csv", inc)
+    console = engine_runs.console_summary(summary, eng_df)
+    step("report", lambda: io.write_text(out / "report.md", build_markdown(
+        rep, mb, rng, results.get("checks"), inc, eng_df, eng_failures, eng_params, steps, quick)))
+    status = {"steps": steps, "quick": quick, "engines": engine_list,
+              "failed_cases": len(eng_failures), "complete": True}
+    io.write_json(out / "manifest.json", status)  # last: its presence means the run finished
+    status["console_summary"] = console
+    return status
+
+
+def build_markdown(rep, mb, rng, checks, inc, eng_df, eng_failures, eng_params, steps, quick) -> str:
+    md = report.md_table
+    L = ["# hertz-head-drop report", ""]
+    L += ["Generated by `python compare/run_all.py`" + (" --quick" if quick else "") + ".",
+          "Acceleration is contact force / head mass in g (g = 9.81 m/s^2, the paper's value).", ""]
+    L += ["## At a glance", ""]
+    L += [engine_runs.at_a_glance_md(rep, eng_df), ""]
+    failed = [s for s in steps if s["status"] != "ok"]
+    if failed:
+        L += ["**Failed steps:** " + "; ".join(f"`{s['step']}`: {s.get('error', '')}" for s in failed), ""]
+    if checks is not None:
+        L += ["### Reproduction targets (our Eq. 1 value vs the paper's model column)", "", md(checks), ""]
+    if eng_params:
+        L += ["## Engine parameters to take home", "", engine_runs.params_md(eng_params), ""]
+    if len(eng_df):
+        L += ["## Engines vs Hertz and vs the infant data", "", engine_runs.engines_md(eng_df, eng_failures), ""]
+    if rep is not None:
+        L += ["## Gravity during contact", "",
+              "The paper's Eq. 1 leaves gravity out of the contact phase; every engine has it. Both variants are "
+              "computed; `gravity_effect_pct` is (with gravity / without - 1). `better_variant` says which one is "
+              "closer to the paper's own model value.", ""]
+        g = rep[rep.quantity == "peak_accel_g"].drop_duplicates("scenario")[["scenario", "ours_eq1", "ours_gravity", "gravity_effect_pct"]]
+        L += [md(g.round(3)), ""]
+        bv = rep[rep.better_variant != ""].better_variant.value_counts()
+        L += [f"Rows where Eq. 1 (no gravity) is closer to the paper's value: {int(bv.get('eq1', 0))}; "
+              f"with gravity closer: {int(bv.get('gravity', 0))}. The paper's numbers are Eq. 1 numbers.", ""]
+        L += ["## The paper reproduced", "",
+              "Columns: ours with Eq. 1 / with gravity, the paper's model value, the test mean +- SD, and % differences. "
+              "Individual neonates' k/m is derived from their Table 5 peak-acceleration estimate (Loyd's individual "
+              "masses and circumferences are not in the paper), so their Table 5 acceleration rows agree by "
+              "construction; Table 6 and the pulse widths are then independent checks.", ""]
+        for tables, title in ((["Table 2", "Table 3", "Table 4"], "Aprica dummy (Tables 2-4)"),
+                              (["Table 5", "Table 6"], "Neonates, 15 and 30 cm (Tables 5-6)"),
+                              (["Table 7", "Table 8"], "5-, 9-, 11-month heads (Tables 7-8)"),
+                              (["Table 9"], "2 m drops (Table 9)"), (["Table 10"], "P05F dynamic compression (Table 10)"),
+                              (["Table 11"], "Concrete and hard foam vs Li et al. 2013 FE (Table 11)"),
+                              (["Table 12", "Table 13", "Table 14", "Table 15"], "Impact direction (Tables 12-15)")):
+            t = rep[rep.table.isin(tables)][["table", "scenario", "direction", "quantity", "ours_eq1", "ours_gravity",
+                                            "paper_model", "test_mean", "test_sd", "eq1_vs_paper_pct", "gravity_vs_test_pct",
+                                            "in_corridor_gravity"]]
+            L += [f"### {title}", "", md(t.round(3)), ""]
+        L += ["![Aprica histories](figures/aprica_history.png)", "", "![Infant corridors](figures/infant_corridors.png)", "",
+              "![2 m drops](figures/drops_2m.png)", "", "![Soft surfaces](figures/table11_soft_surfaces.png)", ""]
+    if mb is not None:
+        L += ["## Model building (Appendix Eq. A-1 ... A-5a)", "",
+              "Each reading of the paper's procedure; residuals against the paper's stated k and E. The paper says "
+              "A-5a holds 'for the same contact velocity' although the dummy fell 0.376 m and the infants 0.30 m.", ""]
+        L += [md(mb[["group", "reading", "mass_kg", "radius_m", "pulse_width_s", "stiffness_N_per_m1p5", "modulus_Pa",
+                     "stiffness_residual_pct", "modulus_residual_pct"]].round(5)), ""]
+        L += ["![E and k vs age](figures/age_properties.png)", ""]
+    if rng is not None:
+        L += ["### Range estimate from pulse width mean +- SD (Discussion)", "",
+              "The paper quotes 47 g for P03M at 15 cm with 'E_mean + SD' (test 49.8 g, single estimate 38.38 g).", "",
+              md(rng.round(4)), ""]
+    L += ["## The paper's internal inconsistencies", ""]
+    if inc is not None:
+        L += ["### Measured by this reproduction", "", md(inc), ""]
+    try:
+        paper_inc = pd.read_csv(registry.DATA_DIR / "inconsistencies.csv")
+        L += ["### Found while transcribing (data/inconsistencies.csv)", "", md(paper_inc.fillna("")), ""]
+    except Exception as e:  # pragma: no cover
+        L += [f"(could not read data/inconsistencies.csv: {e})", ""]
+    L += ["## Run status", "", md(pd.DataFrame([{k: v for k, v in s.items() if k != "traceback"} for s in steps])), ""]
+    return "\n".join(L) + "\n"

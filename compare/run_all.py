@@ -1,0 +1,50 @@
+"""Run everything available and write the results.
+
+    python compare/run_all.py [--out DIR] [--quick] [--engines hertz,mujoco,pybullet] [--subjects ...]
+
+Writes (atomically) ``summary.csv`` (tidy: case, engine, metric, value, reference,
+reference_kind, diff_pct), ``reproduction.csv``, ``model_building.csv``,
+``report.md``, ``figures/*.png`` and, last, ``manifest.json`` (status of every step).
+Exit code 0 when every case succeeded, 1 otherwise (all other results still written).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import traceback
+from pathlib import Path
+
+if __package__ in (None, ""):  # run as a script: make the repo importable without install
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import pandas as pd  # noqa: E402
+
+from compare import io  # noqa: E402
+from compare.pipeline import run  # noqa: E402
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default="results", type=Path, help="output directory (default: results/)")
+    ap.add_argument("--quick", action="store_true", help="a reduced set for a first look")
+    ap.add_argument("--engines", default=None, help="comma list (default: all available: hertz,mujoco,pybullet)")
+    ap.add_argument("--subjects", default=None, help="comma list of subjects for the engine runs")
+    ap.add_argument("--no-progress", action="store_true")
+    args = ap.parse_args(argv)
+    out = io.check_writable(args.out)
+    engines = args.engines.split(",") if args.engines else None
+    subjects = args.subjects.split(",") if args.subjects else None
+    t0 = time.perf_counter()
+    status = run(out, quick=args.quick, engines=engines, subjects=subjects, progress=not args.no_progress)
+    failed = [s for s in status["steps"] if s["status"] != "ok"]
+    print(f"\nresults in {out}/ ({time.perf_counter() - t0:.1f} s): report.md, summary.csv, figures/")
+    if status.get("console_summary") is not None:
+        print(status["console_summary"])
+    for s in failed:
+        print(f"FAILED: {s['step']}: {s.get('error', '')}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
