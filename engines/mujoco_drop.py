@@ -49,7 +49,7 @@ DMAX = 0.5                 # impedance ceiling; the spring law only uses d/dmax,
 
 # Universal solimp shape (d0/dmax, width/d_hertz, midpoint, power) found by fitting the
 # scale-free problem (see calibration/mujoco_fit.py); used by the closed-form start map.
-SHAPE_SINGLE = (0.001, 1.0, 0.05, 3.0)
+SHAPE_SINGLE = (0.452, 4.48, 0.001, 6.17)
 
 _INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER, "rk4": mujoco.mjtIntegrator.mjINT_RK4,
                 "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,

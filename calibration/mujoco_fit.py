@@ -1,0 +1,345 @@
+"""Calibrate MuJoCo's solref/solimp so a free-sphere drop follows the scene's Hertz law.
+
+Force law being tuned (engines/mujoco_drop.py, verified in tests)::
+
+    F = m (d(x)/dmax)^2 S x + m (d(x)/dmax) D xdot + m d(x) g,   solref = (-S, -D)
+
+Target: HertzEngine(contact_gravity=True), i.e. m x'' = m g - k x^1.5 (MuJoCo keeps
+gravity during contact, so the comparison is like with like).
+
+Start map (near closed form, :func:`engines.mujoco_drop.hertz_start_params`): the
+scale-free problem (x/d, t v0/d) has one best solimp *shape* (d0/dmax, width/d,
+midpoint, power), found once by this fit and stored as a constant; S then follows in
+closed form from equal stored energy at the Hertz compression d:
+``m S int_0^d (imp/dmax)^2 x dx = (2/5) k d^2.5``.
+
+Fit: bounded least squares (scipy ``least_squares``, trf) on the a(t) residuals
+(MuJoCo interpolated onto the Hertz samples, as a fraction of the Hertz peak) plus the
+relative errors of peak acceleration, pulse width and max compression, at the user's
+timestep/integrator. Jacobians are forward differences evaluated as one batched
+``mujoco.rollout`` call. Parameters: ln S, power, ln d0 (dmax, width/d and midpoint fixed by the start map:
+width and power are nearly degenerate once the midpoint is small).
+
+Mass: S (and D) are per unit effective mass. The same force for a body of mass m'
+needs ``S' = S m/m'``, ``D' = D m/m'`` (:meth:`MujocoCalibration.params_for_mass`); for a
+head on an articulated neck the effective contact mass differs from the head mass
+(``diagexact`` makes MuJoCo use the exact one).
+
+Counting: ``rollouts`` = parameter sets simulated (each over every fitted height);
+``simulations`` = rollouts x heights.
+"""
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any, Sequence
+
+import mujoco
+import numpy as np
+from mujoco import rollout as mj_rollout
+from scipy import optimize
+
+from compare.metrics import curve_rms_pct, metrics
+from engines.base import EngineError
+from engines.hertz import HertzEngine, peaks_gravity
+from engines.mujoco_drop import DMAX, MujocoEngine, hertz_start_params, impedance
+from scenes import DropScene
+
+DEFAULT_HEIGHTS_M = (0.15, 0.3, 0.6, 1.0, 2.0)
+# universal shapes (d0/dmax, width/d_ref, midpoint, power); d_ref = Hertz compression at
+# the (largest) calibrated height. Found by running the free fit on the scale-free problem.
+SHAPE_SINGLE = (0.452, 4.48, 0.001, 6.17)
+SHAPE_MULTI = (0.453, 4.48, 0.001, 7.76)
+TOL_SINGLE_PCT = 1.0
+TOL_MULTI_PCT = 2.0
+
+
+@dataclass
+class MujocoCalibration:
+    """Result of a MuJoCo calibration against Hertz (with gravity during contact)."""
+
+    subject: str
+    solref: tuple
+    solimp: tuple
+    mass_kg: float
+    radius_m: float
+    stiffness_N_per_m1p5: float
+    timestep_s: float
+    integrator: str
+    solver: str
+    cone: str
+    condim: int
+    heights_m: list
+    mode: str
+    rollouts: int
+    simulations: int
+    wall_s: float
+    converged: bool
+    achieved: list
+    tol_pct: float
+    optimizer_status: int = 0
+    message: str = ""
+    start_solref: tuple = ()
+    start_solimp: tuple = ()
+    restitution: dict | None = None
+    mujoco_version: str = mujoco.__version__
+    surface: str = "aluminium"
+
+    def params(self) -> dict[str, Any]:
+        """Engine parameters by their MuJoCo names."""
+        return {"solref": [float(v) for v in self.solref], "solimp": [float(v) for v in self.solimp],
+                "condim": int(self.condim), "cone": self.cone, "integrator": self.integrator,
+                "solver": self.solver, "timestep": float(self.timestep_s), "priority": 1}
+
+    def params_for_mass(self, mass_kg: float) -> dict[str, Any]:
+        """solref for a body of another (effective) mass with the same contact force:
+        F = m (d/dmax)^2 S x  =>  S' = S m / m' (and D' = D m / m')."""
+        f = self.mass_kg / float(mass_kg)
+        p = self.params()
+        p["solref"] = [self.solref[0] * f, self.solref[1] * f]
+        p["mass_kg"] = float(mass_kg)
+        return p
+
+    def worst_err_pct(self) -> float:
+        keys = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct")
+        return max(abs(a[k]) for a in self.achieved for k in keys)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["solref"], d["solimp"] = list(self.solref), list(self.solimp)
+        d["start_solref"], d["start_solimp"] = list(self.start_solref), list(self.start_solimp)
+        return d
+
+    def to_json(self, **kw) -> str:
+        return json.dumps(self.to_dict(), indent=kw.pop("indent", 2), **kw)
+
+
+# ------------------------------------------------------------------------------------
+class _Problem:
+    """Batched evaluation of parameter sets over the calibration heights."""
+
+    def __init__(self, base: DropScene, heights: Sequence[float], n_ref: int = 201):
+        self.base = base
+        self.heights = [float(h) for h in heights]
+        self.scenes = [base.with_(height_m=h, contact_velocity_mps=None, name=f"{base.head.name}_{h:g}m")
+                       for h in self.heights]
+        self.engine = MujocoEngine(check_timestep=False)
+        self.m, self.k = base.mass_kg, base.stiffness_N_per_m1p5
+        self.refs = [HertzEngine(contact_gravity=True, n_samples=n_ref).simulate(s) for s in self.scenes]
+        self.hp = [r.info["exact"] for r in self.refs]
+        taus = [p["pulse_width_s"] for p in self.hp]
+        # one model; heights differ only by initial velocity
+        sol0, imp0 = hertz_start_params(self.k, self.m, self.hp[-1]["max_compression_m"])
+        self.model = self.engine.build(self.scenes[0], sol0, imp0)
+        self.x0 = np.stack([self.engine.initial_state(self.model, s) for s in self.scenes])
+        self.nstep = max(self.engine.n_steps(s, t) for s, t in zip(self.scenes, taus))
+        self.nthread = 2
+        self.datas = [mujoco.MjData(self.model) for _ in range(self.nthread)]
+        self.rollouts = 0
+
+    def models(self, params: Sequence[tuple]) -> list:
+        out = []
+        for solref, solimp in params:
+            mm = self.model.__copy__()
+            mm.geom_solref[1] = solref
+            mm.geom_solimp[1] = solimp
+            out.append(mm)
+        return out
+
+    def run(self, params: Sequence[tuple]):
+        """Trajectories [set][height] (EngineError instances for failed runs)."""
+        nh = len(self.scenes)
+        models = [mm for mm in self.models(params) for _ in range(nh)]
+        x0 = np.tile(self.x0, (len(params), 1))
+        states, sens = mj_rollout.rollout(models, self.datas, x0, nstep=self.nstep)
+        self.rollouts += len(params)
+        out = []
+        for i in range(len(params)):
+            row = []
+            for j, sc in enumerate(self.scenes):
+                b = i * nh + j
+                try:
+                    row.append(self.engine._trajectory(sc, models[b], x0[b], states[b], sens[b],
+                                                       self.hp[j]["pulse_width_s"], 0))
+                except EngineError as e:
+                    row.append(e)
+            out.append(row)
+        return out
+
+    def residuals(self, trajs, w_curve: float = 1.0, w_scalar: float = 1.0) -> np.ndarray:
+        res = []
+        for tr, ref, hp in zip(trajs, self.refs, self.hp):
+            n = len(ref.t_s)
+            if isinstance(tr, Exception):
+                res.append(np.full(n + 3, 1.0))
+                continue
+            s = _fast_metrics(tr)
+            if s is None:
+                res.append(np.full(n + 3, 1.0))
+                continue
+            pk = hp["peak_accel_mps2"]
+            a = np.interp(ref.t_s + s["t0"], tr.t_s, tr.a_mps2, left=0.0, right=0.0)
+            res.append(np.concatenate([w_curve * (a - ref.a_mps2) / pk / math.sqrt(n),
+                                       w_scalar * np.array([s["peak"] / pk - 1,
+                                                            s["pulse"] / hp["pulse_width_s"] - 1,
+                                                            s["xmax"] / hp["max_compression_m"] - 1])]))
+        return np.concatenate(res)
+
+
+def _fast_metrics(tr) -> dict | None:
+    t, x = tr.t_s, tr.x_m
+    inside = x > 0
+    if not inside.any():
+        return None
+    i1 = int(np.argmax(inside))
+    after = ~inside[i1:]
+    if not after.any() or i1 == 0:
+        return None
+    i2 = i1 + int(np.argmax(after))
+    t0 = t[i1 - 1] + (t[i1] - t[i1 - 1]) * (-x[i1 - 1]) / (x[i1] - x[i1 - 1])
+    t1 = t[i2 - 1] + (t[i2] - t[i2 - 1]) * (-x[i2 - 1]) / (x[i2] - x[i2 - 1])
+    vin = np.interp(t0, t, tr.v_mps)
+    vout = np.interp(t1, t, tr.v_mps)
+    return {"t0": t0, "pulse": t1 - t0, "peak": float(tr.a_mps2[i1 - 1:i2 + 1].max()),
+            "xmax": float(x.max()), "e": -vout / vin}
+
+
+# parameter vector p = [ln S, ln width, midpoint, power, ln d0]; dmax fixed
+def _pack(solref, solimp) -> np.ndarray:
+    return np.array([math.log(-solref[0]), math.log(solimp[2]), solimp[3], solimp[4], math.log(solimp[0])])
+
+
+def _unpack(p, d0, dmax, D=0.0):
+    return (-math.exp(p[0]), -D), (math.exp(p[4]), dmax, math.exp(p[1]), float(p[2]), float(p[3]))
+
+
+def start_params(scene: DropScene, heights_m: Sequence[float]) -> tuple[tuple, tuple]:
+    """Closed-form start map from (k, m, Hertz compression at the largest height)."""
+    hs = sorted(heights_m)
+    shape = SHAPE_SINGLE if len(hs) == 1 else SHAPE_MULTI
+    d = [float(peaks_gravity(scene.mass_kg, scene.stiffness_N_per_m1p5, math.sqrt(2 * scene.gravity_mps2 * h),
+                             scene.gravity_mps2).max_compression_m) for h in hs]
+    solref, solimp = hertz_start_params(scene.stiffness_N_per_m1p5, scene.mass_kg, d[-1], shape)
+    if len(hs) > 1:
+        # S from equal stored energy at the geometric-mean compression (width stays on d_max)
+        dm = math.sqrt(d[0] * d[-1])
+        xs = np.linspace(0.0, dm, 2001)
+
+        phi = (impedance(xs, solimp) / solimp[1]) ** 2
+        S = 0.4 * scene.stiffness_N_per_m1p5 * dm ** 2.5 / (scene.mass_kg * float(np.trapezoid(phi * xs, xs)))
+        solref = (-S, solref[1])
+    return solref, solimp
+
+
+def _achieved(scene: DropScene, heights, solref, solimp) -> list[dict]:
+    eng = MujocoEngine(solref=solref, solimp=solimp, check_timestep=False)
+    out = []
+    for h in heights:
+        sc = scene.with_(height_m=h, contact_velocity_mps=None, name=f"{scene.head.name}_{h:g}m")
+        ref = HertzEngine(contact_gravity=True).simulate(sc)
+        try:
+            tr = eng.simulate(sc)
+        except EngineError as e:
+            out.append({"height_m": h, "error": str(e), "peak_accel_err_pct": math.inf,
+                        "pulse_width_err_pct": math.inf, "max_compression_err_pct": math.inf,
+                        "curve_rms_pct": math.inf})
+            continue
+        mm, mh = metrics(tr), metrics(ref)
+        out.append({"height_m": h,
+                    "peak_accel_err_pct": 100 * (mm["peak_accel_g"] / mh["peak_accel_g"] - 1),
+                    "pulse_width_err_pct": 100 * (mm["pulse_width_ms"] / mh["pulse_width_ms"] - 1),
+                    "max_compression_err_pct": 100 * (mm["max_compression_mm"] / mh["max_compression_mm"] - 1),
+                    "curve_rms_pct": curve_rms_pct(tr, ref),
+                    "rebound_velocity_ratio": mm["rebound_velocity_ratio"],
+                    "mujoco": {k: mm[k] for k in ("peak_accel_g", "pulse_width_ms", "max_compression_mm")},
+                    "hertz": {k: mh[k] for k in ("peak_accel_g", "pulse_width_ms", "max_compression_mm")}})
+    return out
+
+
+def calibrate(scene: DropScene, heights_m: Sequence[float] | None = None, max_rollouts: int = 100,
+              fit_shape: bool = True, tol_pct: float | None = None) -> MujocoCalibration:
+    """Fit solref/solimp to Hertz at the scene's settings (timestep, integrator...).
+
+    heights_m: None -> the scene's own height (single-height mode); a list of one height
+    -> single; several -> one parameter set fitted jointly (multi_height).
+    ``max_rollouts`` bounds the parameter sets simulated. ``fit_shape=False`` fits S only.
+    """
+    t_start = time.perf_counter()
+    heights = [scene.drop_height_m] if heights_m is None else sorted(float(h) for h in heights_m)
+    mode = "single_height" if len(heights) == 1 else "multi_height"
+    tol = tol_pct if tol_pct is not None else (TOL_SINGLE_PCT if mode == "single_height" else TOL_MULTI_PCT)
+    prob = _Problem(scene, heights)
+    sol0, imp0 = start_params(scene, heights)
+    d0, dmax = imp0[0], imp0[1]
+    p0 = _pack(sol0, imp0)
+    lo = np.array([p0[0] - 3, p0[1] - 1.5, 1e-3, 1.0, math.log(1e-4)])
+    hi = np.array([p0[0] + 3, p0[1] + 1.5, 0.95, 20.0, math.log(0.9 * dmax)])
+    # midpoint stays at its small start value (the fit drives it to its bound anyway), and
+    # the width stays at its start value: with midpoint -> 0, 1 - (1 - x/w)^p ~ 1 - exp(-p x/w)
+    # makes width and power nearly degenerate (a flat valley the optimizer wanders along)
+    free = np.array([0, 3, 4]) if fit_shape else np.array([0])
+    cache: dict[bytes, np.ndarray] = {}
+    best = {"cost": math.inf, "p": p0.copy()}
+
+    class _Budget(Exception):
+        pass
+
+    def full(q):
+        p = p0.copy()
+        p[free] = q
+        return p
+
+    def evaluate(ps):
+        todo = [p for p in ps if p.tobytes() not in cache]
+        if todo:
+            if prob.rollouts + len(todo) > max_rollouts:
+                raise _Budget()
+            trajs = prob.run([_unpack(p, d0, dmax) for p in todo])
+            for p, row in zip(todo, trajs):
+                res = prob.residuals(row)
+                cache[p.tobytes()] = res
+                c = float(res @ res)
+                if c < best["cost"]:
+                    best.update(cost=c, p=p.copy())
+        return [cache[p.tobytes()] for p in ps]
+
+    def fun(q):
+        return evaluate([full(q)])[0]
+
+    def jac(q):
+        f0 = fun(q)
+        steps = 1e-4 * np.maximum(1.0, np.abs(q))
+        ps = []
+        for i in range(len(q)):
+            qq = q.copy()
+            h = steps[i] if q[i] + steps[i] <= hi[free][i] else -steps[i]
+            qq[i] += h
+            steps[i] = h
+            ps.append(full(qq))
+        fs = evaluate(ps)
+        return np.stack([(f - f0) / h for f, h in zip(fs, steps)], axis=1)
+
+    try:
+        r = optimize.least_squares(fun, p0[free], jac=jac, bounds=(lo[free], hi[free]), method="trf",
+                                   x_scale="jac", max_nfev=max_rollouts, xtol=1e-6, ftol=1e-6, gtol=1e-8)
+        status, rmsg, p_fit = int(r.status), r.message, full(r.x)
+    except _Budget:
+        status, rmsg, p_fit = 0, f"rollout budget {max_rollouts} exhausted; best point so far returned", best["p"]
+    solref, solimp = _unpack(p_fit, d0, dmax)
+    wall = time.perf_counter() - t_start
+    ach = _achieved(scene, heights, solref, solimp)
+    keys = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct")
+    within = all(abs(a[k]) <= tol for a in ach for k in keys)
+    st = scene.settings
+    msg = (f"least_squares status {status} ({rmsg}); worst |err| "
+           f"{max(abs(a[k]) for a in ach for k in keys):.3f} % vs tolerance {tol} %")
+    return MujocoCalibration(
+        subject=scene.head.name, solref=tuple(solref), solimp=tuple(solimp), mass_kg=scene.mass_kg,
+        radius_m=scene.head.radius_m, stiffness_N_per_m1p5=scene.stiffness_N_per_m1p5,
+        timestep_s=st.timestep_s, integrator=st.integrator, solver=st.solver, cone=st.cone,
+        condim=st.condim, heights_m=heights, mode=mode, rollouts=prob.rollouts,
+        simulations=prob.rollouts * len(heights), wall_s=wall, converged=bool(status > 0 and within),
+        achieved=ach, tol_pct=tol, optimizer_status=status, message=msg,
+        start_solref=tuple(sol0), start_solimp=tuple(imp0), surface=scene.surface.name)
