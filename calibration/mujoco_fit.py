@@ -343,3 +343,86 @@ def calibrate(scene: DropScene, heights_m: Sequence[float] | None = None, max_ro
         simulations=prob.rollouts * len(heights), wall_s=wall, converged=bool(status > 0 and within),
         achieved=ach, tol_pct=tol, optimizer_status=status, message=msg,
         start_solref=tuple(sol0), start_solimp=tuple(imp0), surface=scene.surface.name)
+
+
+# ------------------------------------------------------------------------------------
+def scene_for(cal: MujocoCalibration, height_m: float, timestep_s: float | None = None,
+              gravity_mps2: float = 9.81) -> DropScene:
+    """A drop scene carrying exactly what the calibration holds for (m, R, k, settings)."""
+    from scenes.scene import EngineSettings, Head, Surface
+    head = Head(name=cal.subject, mass_kg=cal.mass_kg, radius_m=cal.radius_m, modulus_Pa=1e6, poisson=0.45,
+                stiffness_N_per_m1p5=cal.stiffness_N_per_m1p5)
+    surf = Surface(name=cal.surface, modulus_Pa=70e9, poisson=0.33)
+    st = EngineSettings(timestep_s=timestep_s or cal.timestep_s, integrator=cal.integrator, solver=cal.solver,
+                        cone=cal.cone, condim=cal.condim)
+    return DropScene(name=f"{cal.subject}_{height_m:g}m", head=head, surface=surf, height_m=float(height_m),
+                     settings=st, gravity_mps2=gravity_mps2)
+
+
+def max_timestep_within(cal: MujocoCalibration, tol_pct: float = 1.0, grid=None,
+                        heights_m: Sequence[float] | None = None) -> dict[str, Any]:
+    """Largest timestep (on ``grid``, default 24 log-spaced values 1e-5..2e-3 s) at which
+    the calibrated parameters stay within ``tol_pct`` of Hertz in peak acceleration at
+    every calibrated height, *and* every finer grid timestep does too (contiguous from
+    the finest). Parameters are not refitted per timestep. Returns the table as well."""
+    grid = np.geomspace(1e-5, 2e-3, 24) if grid is None else np.sort(np.asarray(grid, float))
+    heights = list(heights_m or cal.heights_m)
+    eng = MujocoEngine(solref=cal.solref, solimp=cal.solimp, check_timestep=False)
+    rows, best, best_all, ok, ok_all = [], None, None, True, True
+    for dt in grid:
+        worst = {"peak": 0.0, "pulse": 0.0, "xmax": 0.0}
+        for h in heights:
+            sc = scene_for(cal, h, float(dt))
+            hp = peaks_gravity(sc.mass_kg, sc.stiffness_N_per_m1p5, sc.v0_mps, sc.gravity_mps2)
+            ref = {"peak": float(hp.peak_accel_mps2), "pulse": float(hp.pulse_width_s),
+                   "xmax": float(hp.max_compression_m)}
+            try:
+                s = _fast_metrics(eng.simulate(sc))
+            except EngineError:
+                s = None
+            for key in worst:
+                err = math.inf if s is None else abs(100 * (s[key] / ref[key] - 1))
+                worst[key] = max(worst[key], err)
+        rows.append({"timestep_s": float(dt), "worst_peak_accel_err_pct": float(worst["peak"]),
+                     "worst_pulse_width_err_pct": float(worst["pulse"]),
+                     "worst_max_compression_err_pct": float(worst["xmax"])})
+        ok = ok and worst["peak"] <= tol_pct
+        ok_all = ok_all and max(worst.values()) <= tol_pct
+        best = float(dt) if ok else best
+        best_all = float(dt) if ok_all else best_all
+    return {"max_timestep_s": best, "max_timestep_all_metrics_s": best_all, "tol_pct": tol_pct,
+            "limited_by_grid": best is not None and best >= float(grid[-1]), "heights_m": heights, "grid": rows,
+            "calibrated_at_s": cal.timestep_s}
+
+
+def fit_restitution(cal: MujocoCalibration, e_target: float = 0.75, max_rollouts: int = 40) -> MujocoCalibration:
+    """Add damping D (solref = (-S, -D)) so the rebound velocity ratio is ``e_target``
+    (mean over the calibrated heights); S and solimp are kept. The returned calibration's
+    ``achieved`` is against *elastic* Hertz, so it shows what the damping does to peak
+    acceleration, pulse width and compression; ``restitution`` holds the rebound ratios."""
+    t0 = time.perf_counter()
+    base = scene_for(cal, cal.heights_m[0])
+    prob = _Problem(base, cal.heights_m)
+    S = -cal.solref[0]
+
+    def e_of(D):
+        row = prob.run([((-S, -D), tuple(cal.solimp))])[0]
+        es = [(_fast_metrics(tr) or {"e": math.nan})["e"] if not isinstance(tr, Exception) else math.nan
+              for tr in row]
+        return float(np.mean(es)) - e_target
+
+    hi = 10.0
+    while e_of(hi) > 0 and prob.rollouts < max_rollouts:
+        hi *= 3
+    D = optimize.brentq(e_of, 0.0, hi, xtol=1e-4, rtol=1e-4, maxiter=max(1, max_rollouts - prob.rollouts))
+    solref = (-S, -D)
+    ach = _achieved(base, cal.heights_m, solref, cal.solimp)
+    es = [a.get("rebound_velocity_ratio", math.nan) for a in ach]
+    ok = all(abs(e - e_target) <= 0.02 for e in es)
+    return replace(cal, solref=solref, achieved=ach, rollouts=cal.rollouts + prob.rollouts,
+                   simulations=cal.simulations + prob.rollouts * len(cal.heights_m),
+                   wall_s=cal.wall_s + time.perf_counter() - t0, converged=ok,
+                   message=f"damping D={D:.4g} for restitution {e_target}; rebound ratios {np.round(es, 4).tolist()}; "
+                           "achieved errors are against elastic Hertz",
+                   restitution={"target": e_target, "D": D, "rebound_velocity_ratio": es,
+                                "elastic_achieved": cal.achieved})
