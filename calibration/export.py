@@ -1,0 +1,52 @@
+"""Export tuned contact parameters for a subject.
+
+    python calibration/export.py --engine mujoco --subject 9mo --timestep 1e-4 --heights 0.15,0.3,2.0 --out DIR
+
+MuJoCo: an MJCF <default> class snippet, a stand-alone drop-scene MJCF and a JSON.
+PyBullet: a URDF with a <contact> block, a changeDynamics snippet and a JSON.
+The JSON records the Hertz k it was tuned to, the settings and the achieved errors.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from compare.io import check_writable  # noqa: E402
+from scenes import SceneError, registry  # noqa: E402
+
+EXPORTERS = {"mujoco": "calibration.mujoco_export", "pybullet": "calibration.pybullet_export"}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--engine", required=True, choices=sorted(EXPORTERS))
+    ap.add_argument("--subject", required=True)
+    ap.add_argument("--timestep", type=float, default=1e-4, help="s (default 1e-4)")
+    ap.add_argument("--heights", default="0.15,0.3,2.0", help="comma list of drop heights, m")
+    ap.add_argument("--out", type=Path, required=True)
+    a = ap.parse_args(argv)
+    try:
+        registry.canonical_subject(a.subject)
+        heights = [float(h) for h in a.heights.split(",") if h.strip()]
+        if not heights or any(h <= 0 for h in heights):
+            raise SceneError(f"--heights {a.heights!r}: give one or more positive heights in m")
+        if not a.timestep > 0:
+            raise SceneError(f"--timestep {a.timestep!r}: must be > 0 s, e.g. 1e-4")
+        out = check_writable(a.out)
+        import importlib
+        res = importlib.import_module(EXPORTERS[a.engine]).export(subject=a.subject, timestep_s=a.timestep,
+                                                                  heights_m=heights, out_dir=out)
+    except (SceneError, ValueError, RuntimeError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(json.dumps(res, indent=2, default=str))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

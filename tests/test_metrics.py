@@ -1,0 +1,78 @@
+import numpy as np
+import pytest
+
+from compare.metrics import cfc_filter, contact_interval, curve_rms_pct, hic, metrics
+from engines.base import EngineError, Trajectory
+from engines.hertz import HertzEngine
+from scenes import registry
+
+
+def _half_sine(peak_g=100.0, width_s=0.010, n=20001):
+    t = np.linspace(-0.002, 0.012, n)
+    a = np.where((t > 0) & (t < width_s), peak_g * np.sin(np.pi * t / width_s), 0.0)
+    return t, a
+
+
+def test_hic15_half_sine():
+    t, a = _half_sine()
+    assert hic(t, a) == pytest.approx(414.6, abs=0.1)
+
+
+def test_hic_window_limit():
+    # a 30 ms plateau of 50 g: HIC15 = 0.015 * 50^2.5, HIC36 bigger
+    t = np.linspace(0, 0.04, 4001)
+    a = np.where((t > 0.005) & (t < 0.035), 50.0, 0.0)
+    assert hic(t, a, 0.015) == pytest.approx(0.015 * 50 ** 2.5, rel=2e-3)
+    assert hic(t, a, 0.036) > hic(t, a, 0.015)
+
+
+def test_metrics_of_exact_hertz():
+    s = registry.scenario("aprica_steel_base")
+    eng = HertzEngine(contact_gravity=False)
+    m = metrics(eng.simulate(s))
+    p = eng.peaks(s)
+    assert m["peak_accel_g"] == pytest.approx(float(p.peak_accel_mps2) / 9.81, rel=1e-9)
+    assert m["pulse_width_ms"] == pytest.approx(float(p.pulse_width_s) * 1e3, rel=1e-9)
+    assert m["max_compression_mm"] == pytest.approx(float(p.max_compression_m) * 1e3, rel=1e-9)
+    assert m["time_to_peak_ms"] == pytest.approx(m["pulse_width_ms"] / 2, rel=1e-9)
+    assert m["rebound_velocity_ratio"] == pytest.approx(1.0, abs=1e-9)
+    assert m["loading_jerk_g_per_ms"] > 0
+
+
+def test_contact_interval_interpolates_and_detects_unfinished_contact():
+    t = np.linspace(0, 1, 11)
+    x = np.array([-0.05, 0.05, 0.1, 0.1, 0.05, -0.05, -0.1, -0.1, -0.1, -0.1, -0.1])
+    z = np.zeros_like(t)
+    tr = Trajectory(t, x, z, z, z, 1.0, "t", "s", True)
+    assert contact_interval(tr) == pytest.approx((0.05, 0.45))
+    tr2 = Trajectory(t, np.abs(x) + 0.01, z, z, z, 1.0, "t", "s", True)
+    with pytest.raises(ValueError, match="still in contact"):
+        contact_interval(tr2)
+
+
+def test_nan_trajectory_rejected():
+    t = np.linspace(0, 1, 5)
+    x = np.array([0, 1, np.nan, 1, 0.0])
+    with pytest.raises(EngineError, match="non-finite x_m"):
+        Trajectory(t, x, t, t, t, 1.0, "bad", "s", True)
+
+
+def test_curve_rms_zero_for_same_and_positive_for_scaled():
+    s = registry.scenario("neonate_aluminium_30cm")
+    tr = HertzEngine().simulate(s)
+    assert curve_rms_pct(tr, tr) == pytest.approx(0.0, abs=1e-12)
+    scaled = Trajectory(tr.t_s, tr.x_m, tr.v_mps, tr.a_mps2 * 1.1, tr.force_N * 1.1, tr.mass_kg, "x", "s", True)
+    assert 5.0 < curve_rms_pct(scaled, tr) < 10.0
+
+
+def test_cfc1000_passes_low_and_cuts_high():
+    fs = 10000.0
+    t = np.arange(0, 0.2, 1 / fs)
+    low = np.sin(2 * np.pi * 50 * t)
+    high = np.sin(2 * np.pi * 4000 * t)
+    assert np.max(np.abs(cfc_filter(low, fs)[200:-200] - low[200:-200])) < 0.01
+    assert np.max(np.abs(cfc_filter(high, fs)[200:-200])) < 0.2
+    # -0.45 dB... at the CFC frequency itself (1000 Hz), two passes
+    mid = np.sin(2 * np.pi * 1000 * np.arange(0, 0.2, 1 / 100000.0))
+    g = np.max(np.abs(cfc_filter(mid, 100000.0)[2000:-2000]))
+    assert 20 * np.log10(g) == pytest.approx(-0.45, abs=0.3)

@@ -1,0 +1,70 @@
+"""Model building (Appendix) and the reproduction targets of the foundation issue."""
+import pytest
+
+from calibration import paper_model as pm
+from compare.reproduce import reproduction_table, table_average_check
+
+
+@pytest.fixture(scope="module")
+def rep():
+    return reproduction_table()
+
+
+def test_neonate_modulus_reproduced_with_velocity_factor():
+    r = pm.build_group("neonate", "A5a_velocity_ratio_appendix")
+    assert r.modulus_Pa == pytest.approx(0.464e6, rel=0.005), r
+    # as written (same velocity) the procedure gives about 5 % less
+    r0 = pm.build_group("neonate", "A5a_same_velocity_appendix")
+    assert -6.0 < r0.modulus_residual_pct < -4.0
+    # and the stated k 0.129e6 is inconsistent with either
+    assert r.stiffness_N_per_m1p5 > 1.3 * 0.129e6
+
+
+def test_ratio_and_direct_methods_agree_when_velocity_kept():
+    # the dummy's 8.6 ms is (nearly) its own Hertz pulse, so A-5a with velocity = direct inversion
+    k_ratio = pm.stiffness_ratio_method(16.38e-3, 0.534, velocity_ratio=True, dummy_reading="table1")
+    k_direct = pm.stiffness_from_pulse(16.38e-3, 0.534)
+    assert k_ratio == pytest.approx(k_direct, rel=0.02)
+
+
+def test_stiffness_from_pulse_inverts_exact_pulse():
+    from engines.hertz import peaks, peaks_gravity
+    k = pm.stiffness_from_pulse(0.015, 0.6)
+    assert float(peaks(0.6, k, pm.v_free_fall(0.3)).pulse_width_s) == pytest.approx(0.015, rel=1e-12)
+    kg = pm.stiffness_from_pulse(0.015, 0.6, contact_gravity=True)
+    assert float(peaks_gravity(0.6, kg, pm.v_free_fall(0.3)).pulse_width_s) == pytest.approx(0.015, rel=1e-10)
+
+
+def test_age_interpolation():
+    k, e = pm.properties_at_age([0, 5, 7, 11], source="paper")
+    assert k[0] == 0.129e6 and e[1] == 1.43e6
+    assert k[2] == pytest.approx((0.624e6 + 0.949e6) / 2)
+    with pytest.raises(ValueError, match="0-11"):
+        pm.properties_at_age(14)
+
+
+def test_range_estimate_band_brackets_mean():
+    rows = [r for r in pm.range_estimate("P03M") if r["height_m"] == 0.15]
+    a = {r["band"].split()[0]: r["peak_accel_g"] for r in rows}
+    assert a["E_low"] < a["E_mean"] < a["E_high"]
+    assert a["E_mean"] == pytest.approx(38.38, abs=0.05)  # Table 5 estimate
+
+
+def test_reproduction_targets(rep):
+    chk = table_average_check(rep).set_index("table")
+    assert bool(chk.within.all()), chk.to_string()
+
+
+def test_aprica_row_equals_reference(rep):
+    from engines.hertz import peaks
+    from scenes import registry
+    s = registry.scenario("aprica_steel_base")
+    row = rep[(rep.table == "Table 2") & (rep.quantity == "peak_accel_g")].iloc[0]
+    assert row.ours_eq1 == pytest.approx(float(peaks(s.mass_kg, s.stiffness_N_per_m1p5, s.v0_mps).peak_accel_mps2) / 9.81, rel=1e-9)
+    assert row.paper_model == 119 and row.test_mean == 115
+
+
+def test_corridor_flag(rep):
+    r = rep[(rep.table == "Table 7") & (rep.scenario == "P15F_aluminium_15cm") & (rep.quantity == "peak_accel_g")].iloc[0]
+    inside = r.test_mean - r.test_sd <= r.ours_gravity <= r.test_mean + r.test_sd
+    assert bool(r.in_corridor_gravity) == inside
