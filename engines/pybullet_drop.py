@@ -124,7 +124,9 @@ class PybulletEngine:
     ["contactStiffness"]``; required in linear mode). contact_damping: contactDamping C,
     N s/m (``options["contactDamping"]`` overrides the default 0). schedule: None
     (linear), ``"hertz"`` or a callable ``(x_m, u_mps, dt_s) -> K`` called before every
-    step. restitution: Bullet restitution of the head (0 = off). urdf_path: load the head
+    step. restitution: Bullet restitution of the head (0 = off). contact_slop: PyBullet's
+    global ``contactSlop`` (default here 0, Bullet's 1e-5 m shifts the spring to
+    ``K (x - slop)``; a slop of ~1.5 mm acts as a dead zone that mimics Hertz's soft onset). urdf_path: load the head
     from a URDF (its ``<contact>`` block supplies K, C, friction) instead of building it.
     """
 
@@ -132,7 +134,7 @@ class PybulletEngine:
 
     def __init__(self, contact_stiffness: float | None = None, contact_damping: float = 0.0,
                  schedule: str | Callable[[float, float, float], float] | None = None,
-                 restitution: float = 0.0, lateral_friction: float = 0.5,
+                 restitution: float = 0.0, lateral_friction: float = 0.5, contact_slop: float = 0.0,
                  urdf_path: str | Path | None = None, stop_after_rebound: bool = True,
                  min_steps_per_pulse: int = MIN_STEPS_PER_PULSE, **kw: Any):
         if kw:
@@ -145,6 +147,7 @@ class PybulletEngine:
         self.schedule = schedule
         self.restitution = float(restitution)
         self.lateral_friction = float(lateral_friction)
+        self.contact_slop = float(contact_slop)
         self.urdf_path = None if urdf_path is None else str(urdf_path)
         self.stop_after_rebound = bool(stop_after_rebound)
         self.min_steps_per_pulse = int(min_steps_per_pulse)
@@ -197,7 +200,7 @@ class PybulletEngine:
         R, m = scene.head.radius_m, scene.mass_kg
         p.resetSimulation(physicsClientId=cid)
         p.setGravity(0, 0, -scene.gravity_mps2, physicsClientId=cid)
-        p.setPhysicsEngineParameter(fixedTimeStep=float(scene.settings.timestep_s), numSubSteps=0, contactSlop=0.0,
+        p.setPhysicsEngineParameter(fixedTimeStep=float(scene.settings.timestep_s), numSubSteps=0, contactSlop=self.contact_slop,
                                     physicsClientId=cid)
         plane_shape = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
         plane = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=plane_shape, physicsClientId=cid)
@@ -313,7 +316,7 @@ class PybulletEngine:
         info = {
             "pybullet_version": pybullet_version(), "client_id": cid, "mode": mode,
             "contactStiffness": K0 if mode != "scheduled" else None,
-            "contactDamping": C, "lateralFriction": self.lateral_friction, "restitution": self.restitution,
+            "contactDamping": C, "contactSlop": self.contact_slop, "lateralFriction": self.lateral_friction, "restitution": self.restitution,
             "schedule": None if sched is None else getattr(sched, "__name__", repr(sched)),
             "timestep_s": dt, "numSubSteps": 0, "linearDamping": 0.0, "angularDamping": 0.0,
             "plane_contactStiffness": PLANE_STIFFNESS, "mass_kg": mass_used, "local_inertia": inertia,
