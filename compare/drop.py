@@ -40,7 +40,7 @@ def build_scene(a) -> DropScene:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--engine", default="hertz", choices=["hertz", "mujoco", "pybullet"])
+    ap.add_argument("--engine", default="hertz", choices=["hertz", "mujoco", "pybullet", "pybullet_scheduled"])
     ap.add_argument("--subject")
     ap.add_argument("--mass", type=float, help="head mass, kg")
     ap.add_argument("--radius", type=float, help="head radius, m")

@@ -30,7 +30,9 @@ QUICK_SCENARIOS = ("aprica_steel_base", "neonate_aluminium_15cm", "neonate_alumi
 TUNERS = {
     "mujoco": "compare.tuned:mujoco_for",
     "pybullet": "compare.tuned:pybullet_for",
+    "pybullet_scheduled": "compare.tuned:pybullet_scheduled_for",
 }
+_SIMULATOR = {"mujoco": "mujoco", "pybullet": "pybullet", "pybullet_scheduled": "pybullet"}
 
 
 def available() -> list[str]:
@@ -38,7 +40,7 @@ def available() -> list[str]:
     for name, spec in TUNERS.items():
         try:
             importlib.import_module(spec.split(":")[0])
-            importlib.import_module({"mujoco": "mujoco", "pybullet": "pybullet"}[name])
+            importlib.import_module(_SIMULATOR[name])
             out.append(name)
         except Exception:
             pass
