@@ -1,0 +1,193 @@
+"""Export a MuJoCo calibration of a registry subject: MJCF default class, stand-alone
+drop scene and a JSON record (parameters, provenance, achieved errors vs Hertz).
+
+``export(subject, timestep_s, heights_m, out_dir, **kw)`` is called by the CLI in
+``calibration/export.py``. Files are written atomically (temp file in the same
+directory, then ``os.replace``):
+
+* ``mujoco_<subject>_default.xml``: ``<mujoco><default><default class="infant_head_<subject>">``
+  with the geom solref/solimp/condim/priority, for ``<include file=.../>``;
+* ``mujoco_<subject>_drop.xml``: complete drop scene (options, class, plane, free head
+  with mass and 2/5 m R^2 inertia, touch sensor, one keyframe per calibrated height:
+  centre 1 mm above the plane moving down at sqrt(v0^2 - 2 g gap), i.e. touching down
+  at v0);
+* ``mujoco_<subject>.json``.
+
+Mass: solref's S (and D) are per unit effective mass; for a head of mass m' use
+``S' = S m / m'`` (the JSON gives the rule and the unit-mass value).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Sequence
+
+import mujoco
+import numpy as np
+from mujoco import rollout as mj_rollout
+
+from calibration.mujoco_fit import (MujocoCalibration, calibrate, fit_restitution, max_timestep_within,
+                                    scene_for)
+from engines.base import Trajectory
+from engines.mujoco_drop import GAP_M, MujocoEngine
+from scenes import registry
+from scenes.scene import EngineSettings
+
+_SETTINGS_KEYS = ("integrator", "solver", "cone", "condim", "duration_s")
+
+
+def _f(v: float) -> str:
+    return repr(float(v))
+
+
+def _vec(vs) -> str:
+    return " ".join(_f(v) for v in vs)
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def class_name(subject: str) -> str:
+    return f"infant_head_{subject}"
+
+
+def default_class_xml(cal: MujocoCalibration, indent: str = "    ") -> str:
+    return (f'{indent}<default class="{class_name(cal.subject)}">\n'
+            f'{indent}  <geom type="sphere" size="{_f(cal.radius_m)}" condim="{cal.condim}" priority="1" '
+            f'solref="{_vec(cal.solref)}" solimp="{_vec(cal.solimp)}"/>\n'
+            f'{indent}</default>\n')
+
+
+def snippet_xml(cal: MujocoCalibration) -> str:
+    return ("<!-- MuJoCo " + mujoco.__version__ + f" contact class for {cal.subject}: Hertz k="
+            f"{cal.stiffness_N_per_m1p5:g} N/m^1.5, m={cal.mass_kg:g} kg, dt={cal.timestep_s:g} s, "
+            f"{cal.integrator}, heights {cal.heights_m} m. solref S is per unit mass: for mass m' use "
+            f"S' = S*{cal.mass_kg:g}/m'. priority=1 makes these params govern contacts with priority-0 geoms. -->\n"
+            "<mujoco>\n  <default>\n" + default_class_xml(cal) + "  </default>\n</mujoco>\n")
+
+
+def scene_xml(cal: MujocoCalibration, gravity_mps2: float = 9.81, gap_m: float = GAP_M) -> str:
+    m, R = cal.mass_kg, cal.radius_m
+    I = 0.4 * m * R * R
+    keys = []
+    for h in cal.heights_m:
+        v = math.sqrt(2 * gravity_mps2 * h - 2 * gravity_mps2 * gap_m)
+        keys.append(f'    <key name="h{h:g}m" qpos="0 0 {_f(R + gap_m)} 1 0 0 0" qvel="0 0 {_f(-v)} 0 0 0"/>')
+    return f"""<mujoco model="drop_{cal.subject}">
+  <!-- stand-alone drop: {cal.subject} head onto a rigid plane; keyframes start 1 mm above the plane
+       moving down at sqrt(v0^2 - 2 g gap) so the head touches down at v0 = sqrt(2 g h). -->
+  <option timestep="{_f(cal.timestep_s)}" gravity="0 0 {_f(-gravity_mps2)}" integrator="{cal.integrator}"
+          solver="{cal.solver}" cone="{cal.cone}"/>
+  <default>
+{default_class_xml(cal)}  </default>
+  <worldbody>
+    <geom name="floor" type="plane" size="1 1 0.1" condim="{cal.condim}"/>
+    <body name="head" pos="0 0 {_f(R + gap_m)}">
+      <freejoint name="free"/>
+      <inertial pos="0 0 0" mass="{_f(m)}" diaginertia="{_f(I)} {_f(I)} {_f(I)}"/>
+      <geom name="head_geom" class="{class_name(cal.subject)}" mass="{_f(m)}"/>
+      <site name="touch" type="sphere" size="{_f(1.5 * R)}"/>
+    </body>
+  </worldbody>
+  <sensor>
+    <touch name="normal_force" site="touch"/>
+  </sensor>
+  <keyframe>
+{chr(10).join(keys)}
+  </keyframe>
+</mujoco>
+"""
+
+
+def simulate_mjcf(path: str | Path, cal: MujocoCalibration, height_m: float) -> Trajectory:
+    """Load an exported drop MJCF, start from its keyframe for ``height_m`` and roll it out;
+    returns the Trajectory with the engine's conventions."""
+    model = mujoco.MjModel.from_xml_path(str(path))
+    data = mujoco.MjData(model)
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, f"h{height_m:g}m")
+    if key < 0:
+        raise KeyError(f"{path}: no keyframe for height {height_m:g} m")
+    mujoco.mj_resetDataKeyframe(model, data, key)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    x0 = np.empty(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, x0, spec)
+    sc = scene_for(cal, height_m, model.opt.timestep, gravity_mps2=-float(model.opt.gravity[2]))
+    eng = MujocoEngine(check_timestep=False)
+    tau = eng.check_resolution(sc)
+    n = eng.n_steps(sc, tau)
+    states, sens = mj_rollout.rollout(model, data, x0[None, :], nstep=n)
+    return eng._trajectory(sc, model, x0, states[0], sens[0], tau, 0)
+
+
+def export(subject: str, timestep_s: float | None, heights_m: Sequence[float] | None, out_dir,
+           **kw: Any) -> dict:
+    """Calibrate MuJoCo for ``subject`` at ``timestep_s`` over ``heights_m`` (one height:
+    single_height mode; several: one set fitted jointly) and write the three files.
+
+    Keyword options: surface ("aluminium"), integrator/solver/cone/condim/duration_s
+    (EngineSettings), max_rollouts (100), restitution (None or a target e, e.g. 0.75:
+    adds fitted damping), timestep_search (False: also run max_timestep_within).
+    Returns the JSON record (a dict) with ``files`` listing the paths written.
+    """
+    out_dir = Path(out_dir)
+    subject = registry.canonical_subject(subject)
+    timestep_s = 1e-4 if timestep_s is None else float(timestep_s)
+    heights = [float(h) for h in (heights_m or (0.15, 0.3, 0.6, 1.0, 2.0))]
+    settings = EngineSettings(timestep_s=timestep_s, **{k: kw[k] for k in _SETTINGS_KEYS if k in kw})
+    scene = registry.drop(subject, kw.get("surface", "aluminium"), heights[0], settings=settings)
+    cal = calibrate(scene, heights, max_rollouts=int(kw.get("max_rollouts", 100)))
+    elastic = cal
+    if kw.get("restitution") is not None:
+        cal = fit_restitution(cal, float(kw["restitution"]))
+    stem = f"mujoco_{subject}"
+    paths = {"default_class_mjcf": out_dir / f"{stem}_default.xml",
+             "scene_mjcf": out_dir / f"{stem}_drop.xml", "json": out_dir / f"{stem}.json"}
+    keys = ("height_m", "peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct",
+            "curve_rms_pct", "rebound_velocity_ratio", "mujoco", "hertz", "error")
+    record: dict[str, Any] = {
+        "engine": "mujoco",
+        "engine_version": mujoco.__version__,
+        "subject": subject,
+        "surface": scene.surface.name,
+        "mass_kg": cal.mass_kg,
+        "radius_m": cal.radius_m,
+        "contact_stiffness_N_per_m1.5": cal.stiffness_N_per_m1p5,
+        "timestep_s": cal.timestep_s,
+        "heights_m": cal.heights_m,
+        "mode": cal.mode,
+        "reference": "Hertz with gravity during contact (m x'' = m g - k x^1.5), engines.hertz",
+        "parameters": {**cal.params(), "default_class": class_name(subject)},
+        "mass_scaling": {"rule": "solref = (-S, -D) is per unit effective mass: F = m (d/dmax)^2 S x + "
+                                 "m (d/dmax) D xdot + m d g, so for mass m' use S' = S m/m', D' = D m/m'",
+                         "holds_for_mass_kg": cal.mass_kg,
+                         "solref_per_unit_mass_kg": [cal.solref[0] * cal.mass_kg, cal.solref[1] * cal.mass_kg]},
+        "achieved": [{k: a[k] for k in keys if k in a} for a in cal.achieved],
+        "calibration": {"rollouts": cal.rollouts, "simulations": cal.simulations, "wall_s": cal.wall_s,
+                        "converged": cal.converged, "tol_pct": cal.tol_pct, "message": cal.message,
+                        "start_solref": list(cal.start_solref), "start_solimp": list(cal.start_solimp)},
+        "restitution": cal.restitution and {k: v for k, v in cal.restitution.items() if k != "elastic_achieved"},
+        "files": {k: str(p) for k, p in paths.items()},
+    }
+    if cal is not elastic:
+        record["elastic_parameters"] = elastic.params()
+    if kw.get("timestep_search"):
+        record["timestep_search"] = max_timestep_within(cal)
+    _atomic_write(paths["default_class_mjcf"], snippet_xml(cal))
+    _atomic_write(paths["scene_mjcf"], scene_xml(cal, gravity_mps2=scene.gravity_mps2))
+    _atomic_write(paths["json"], json.dumps(record, indent=2, default=float) + "\n")
+    return record
