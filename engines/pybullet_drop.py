@@ -208,7 +208,7 @@ class PybulletEngine:
                          lateralFriction=1.0, restitution=1.0 if self.restitution > 0 else 0.0,
                          physicsClientId=cid)
         if self.urdf_path is not None:
-            head = p.loadURDF(self.urdf_path, basePosition=[0, 0, R], useFixedBase=False,
+            head = p.loadURDF(self.urdf_path, basePosition=[0, 0, R], useFixedBase=False, flags=p.URDF_USE_INERTIA_FROM_FILE,
                               useMaximalCoordinates=False, physicsClientId=cid)
             p.changeDynamics(head, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=cid)
         else:

@@ -1,0 +1,214 @@
+"""Export a PyBullet head calibrated to Hertz: URDF + JSON + a changeDynamics snippet.
+
+``export(subject, timestep_s, heights_m, out_dir, criterion="curve_lsq", **kw)`` fits
+contactStiffness (:func:`calibration.pybullet_fit.calibrate`) for a registry subject at
+the user's timestep and writes, atomically (temp file in ``out_dir`` then ``os.replace``):
+
+* ``<subject>_pybullet_head.urdf`` - one sphere link: mass, solid-sphere inertia,
+  collision/visual sphere and a ``<contact>`` block with ``stiffness``, ``damping``
+  (always explicit: PyBullet silently uses damping 1.0 when only stiffness is given) and
+  ``lateral_friction``;
+* ``<subject>_pybullet.json`` - engine, subject, mass/radius, Hertz k, timestep, heights,
+  engine parameters by PyBullet names, physics-engine settings the calibration assumes
+  (numSubSteps 0, contactSlop 0, plane contact), version, criterion, mode and the errors
+  ``achieved`` vs ``HertzEngine(contact_gravity=True)`` - plus the same errors re-measured
+  by loading the written URDF (``urdf_check``);
+* ``<subject>_pybullet_snippet.py`` - a short set-up using ``p.changeDynamics`` (and an
+  optional per-step Hertz stiffness schedule).
+
+Keyword options: ``surface`` ("aluminium"), ``contact_damping`` (fixed C, default 0),
+``restitution`` (target coefficient of restitution: C is then fitted at the chosen K),
+``lateral_friction`` (0.5), ``max_evaluations`` (25).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Sequence
+
+from calibration import pybullet_fit as pf
+from engines.pybullet_drop import PLANE_STIFFNESS, PybulletEngine, pybullet_version
+from scenes import registry
+
+_ERR = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct", "curve_rms_pct")
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def urdf_text(name: str, mass_kg: float, radius_m: float, stiffness: float, damping: float,
+              lateral_friction: float) -> str:
+    """URDF of a solid-sphere head with an explicit <contact> block."""
+    I = 0.4 * mass_kg * radius_m ** 2
+    r = repr(float(radius_m))
+    return f"""<?xml version="1.0"?>
+<!-- {name} head for PyBullet: solid sphere, contact calibrated to Hertz (see the JSON). -->
+<robot name="{name}_head">
+  <link name="head">
+    <contact>
+      <lateral_friction value="{float(lateral_friction)!r}"/>
+      <stiffness value="{float(stiffness)!r}"/>
+      <damping value="{float(damping)!r}"/>
+    </contact>
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="{float(mass_kg)!r}"/>
+      <inertia ixx="{I!r}" ixy="0" ixz="0" iyy="{I!r}" iyz="0" izz="{I!r}"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="{r}"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="{r}"/></geometry>
+    </collision>
+  </link>
+</robot>
+"""
+
+
+def snippet_text(meta: dict[str, Any], urdf_name: str) -> str:
+    ep = meta["engine_parameters"]
+    return f'''"""PyBullet head-drop set-up for {meta["subject"]} calibrated to Hertz.
+
+Criterion {meta["criterion"]!r} ({meta["mode"]}), timestep {meta["timestep_s"]!r} s, heights {meta["heights_m"]} m,
+PyBullet {meta["engine_version"]}. Start the drop at touchdown (centre at z = R, vz = -v0) or above it.
+The calibration holds only at this timestep with numSubSteps 0 and contactSlop 0.
+"""
+import math
+import pybullet as p
+
+TIMESTEP_S = {meta["timestep_s"]!r}
+MASS_KG = {meta["mass_kg"]!r}
+RADIUS_M = {meta["radius_m"]!r}
+HERTZ_K = {meta["contact_stiffness_N_per_m1.5"]!r}  # N/m^1.5
+CONTACT_STIFFNESS = {ep["contactStiffness"]!r}  # N/m
+CONTACT_DAMPING = {ep["contactDamping"]!r}  # N s/m
+LATERAL_FRICTION = {ep["lateralFriction"]!r}
+URDF = {urdf_name!r}
+
+
+def setup(client=None, use_urdf=False):
+    cid = p.connect(p.DIRECT) if client is None else client
+    p.setGravity(0, 0, -9.81, physicsClientId=cid)
+    p.setPhysicsEngineParameter(fixedTimeStep=TIMESTEP_S, numSubSteps=0, contactSlop=0.0, physicsClientId=cid)
+    plane = p.createMultiBody(0, p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid), physicsClientId=cid)
+    # the plane's stiffness combines in series and its damping adds: make it rigid and undamped
+    p.changeDynamics(plane, -1, contactStiffness={PLANE_STIFFNESS!r}, contactDamping=0.0, lateralFriction=1.0,
+                     physicsClientId=cid)
+    if use_urdf:
+        head = p.loadURDF(URDF, [0, 0, RADIUS_M], flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
+    else:
+        shape = p.createCollisionShape(p.GEOM_SPHERE, radius=RADIUS_M, physicsClientId=cid)
+        head = p.createMultiBody(MASS_KG, shape, basePosition=[0, 0, RADIUS_M], physicsClientId=cid)
+    p.changeDynamics(head, -1, contactStiffness=CONTACT_STIFFNESS, contactDamping=CONTACT_DAMPING,
+                     lateralFriction=LATERAL_FRICTION, linearDamping=0.0, angularDamping=0.0,
+                     restitution=0.0, physicsClientId=cid)
+    return cid, plane, head
+
+
+def hertz_stiffness(x, u, dt=TIMESTEP_S, m=MASS_KG, k=HERTZ_K, g=9.81, floor=1e-7):
+    """Optional scheduled stiffness (call changeDynamics with it before every step):
+    the backward-Euler force K x_(n+1) then equals k x_n^1.5 (Hertz) at any height."""
+    xp = x + u * dt + dt * dt * (g - k * max(x, 0.0) ** 1.5 / m)
+    if x <= floor or xp <= floor:
+        return k * math.sqrt(max(x, xp, floor))
+    return k * math.sqrt(x) * min(x / xp, 4.0)
+'''
+
+
+def export(subject: str, timestep_s: float, heights_m: Sequence[float], out_dir: Path,
+           criterion: str = "curve_lsq", **kw: Any) -> dict[str, Any]:
+    """Calibrate and write URDF, JSON and snippet to ``out_dir``; returns the JSON dict
+    (plus ``files``: the written paths)."""
+    surface = kw.pop("surface", "aluminium")
+    contact_damping = float(kw.pop("contact_damping", 0.0))
+    restitution = kw.pop("restitution", None)
+    lateral_friction = float(kw.pop("lateral_friction", 0.5))
+    max_evaluations = int(kw.pop("max_evaluations", pf.MAX_EVALUATIONS))
+    if kw:
+        raise TypeError(f"export: unknown options {sorted(kw)}")
+    heights = [float(h) for h in heights_m]
+    if not heights:
+        raise ValueError("export: heights_m is empty")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    name = registry.canonical_subject(subject)
+    scenes = pf.scenes_for(subject, heights, timestep_s, surface)
+    s0 = scenes[0]
+    cal = pf.calibrate(subject, heights, timestep_s, criterion, contact_damping, lateral_friction,
+                       max_evaluations=max_evaluations, surface=surface)
+    K, C = cal.params["contactStiffness"], cal.params["contactDamping"]
+    restitution_info = None
+    if restitution is not None:
+        rc = pf.damping_for_restitution(subject, heights[0], timestep_s, float(restitution),
+                                        contact_stiffness=K, surface=surface)
+        C = rc.params["contactDamping"]
+        restitution_info = {"target": float(restitution), "achieved": rc.extra["achieved_restitution"],
+                            "converged": rc.converged, "damping_effect_pct": rc.extra["damping_effect_pct"],
+                            "simulations": rc.simulations}
+    # errors of the exported parameters at every height
+    achieved = [{k: r[k] for k in ("height_m",) + _ERR}
+                for r in pf.evaluate_params(subject, heights, timestep_s, K, C, surface=surface)]
+    stem = f"{name}_pybullet"
+    urdf_path, json_path, snip_path = (out_dir / f"{stem}_head.urdf", out_dir / f"{stem}.json",
+                                       out_dir / f"{stem}_snippet.py")
+    _atomic_write(urdf_path, urdf_text(name, s0.mass_kg, s0.head.radius_m, K, C, lateral_friction))
+    # re-simulate from the written URDF (its <contact> block supplies K, C, friction)
+    eng = PybulletEngine(urdf_path=urdf_path, lateral_friction=lateral_friction)
+    try:
+        urdf_check = [{k: r[k] for k in ("height_m",) + _ERR}
+                      for r in (pf.errors_vs_hertz(eng.simulate(s), s) for s in scenes)]
+    finally:
+        eng.close()
+    meta: dict[str, Any] = {
+        "engine": "pybullet",
+        "engine_version": pybullet_version(),
+        "subject": name,
+        "surface": surface,
+        "mass_kg": s0.mass_kg,
+        "radius_m": s0.head.radius_m,
+        "contact_stiffness_N_per_m1.5": s0.stiffness_N_per_m1p5,
+        "timestep_s": float(timestep_s),
+        "heights_m": heights,
+        "impact_speeds_mps": [s.v0_mps for s in scenes],
+        "criterion": criterion,
+        "mode": cal.mode,
+        "engine_parameters": {"contactStiffness": K, "contactDamping": C, "lateralFriction": lateral_friction,
+                              "restitution": 0.0, "linearDamping": 0.0, "angularDamping": 0.0},
+        "physics_engine_parameters": {"fixedTimeStep": float(timestep_s), "numSubSteps": 0, "contactSlop": 0.0,
+                                      "gravity": [0.0, 0.0, -s0.gravity_mps2]},
+        "plane": {"contactStiffness": PLANE_STIFFNESS, "contactDamping": 0.0, "lateralFriction": 1.0},
+        "start": "touchdown: centre at z = R with vz = -v0 (v0 = sqrt(2 g h))",
+        "reference": "HertzEngine(contact_gravity=True): m x'' = m g - k x^1.5",
+        "achieved": achieved,
+        "urdf_check": urdf_check,
+        "converged": cal.converged,
+        "simulations": cal.simulations + (restitution_info or {}).get("simulations", 0),
+        "evaluations": cal.evaluations,
+        "wall_s": cal.wall_s,
+        "message": cal.message,
+        "restitution": restitution_info,
+        "files": {"urdf": str(urdf_path), "json": str(json_path), "snippet": str(snip_path)},
+    }
+    _atomic_write(snip_path, snippet_text(meta, urdf_path.name))
+    _atomic_write(json_path, json.dumps(meta, indent=2, default=float) + "\n")
+    return meta
