@@ -109,13 +109,16 @@ def test_coarse_timestep_raises(scene):
 
 def test_tunnelling_raises(scene):
     soft = scene.with_settings(duration_s=0.2)
-    with pytest.raises(EngineError, match="tunnelled|no rebound"):
+    with pytest.raises(EngineError, match="tunnelled"):
         MujocoEngine(solref=(-1e-3, 0.0), solimp=(0.1, 0.5, 0.01, 0.001, 2.0)).simulate(soft)
 
 
 def test_nan_raises(scene):
-    with pytest.raises(EngineError):
+    with pytest.raises(EngineError, match="finite"):
         MujocoEngine(solref=(math.nan, 0.0)).simulate(scene)
+    # absurdly stiff explicit spring: the step blows up (NaN / MuJoCo's bad-qacc reset)
+    with pytest.raises(EngineError, match="non-finite"):
+        MujocoEngine(solref=(-1e16, 0.0), solimp=(0.9, 0.95, 0.001, 0.5, 2.0)).simulate(scene)
 
 
 def test_bad_timestep_raises():
