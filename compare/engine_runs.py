@@ -95,7 +95,8 @@ def run_engine(name: str, quick: bool = False, subjects=None, timestep_s: float 
         t0 = time.perf_counter()
         try:
             engine, p = tuner(members, timestep_s)
-            p = dict(p, group="/".join(map(str, key[:2])), heights_m=sorted({m.drop_height_m for m in members}),
+            label = members[0].name if len(members) == 1 else "/".join(map(str, key[:2]))
+            p = dict(p, group=label, heights_m=sorted({m.drop_height_m for m in members}),
                      calibration_wall_s=round(time.perf_counter() - t0, 3))
             params.append(p)
         except Exception as e:
@@ -154,8 +155,15 @@ def at_a_glance_md(rep, eng_df) -> str:
 
 
 def params_md(params: list[dict]) -> str:
+    """One table per engine, only the columns that engine fills."""
     from compare.report import md_table
-    return md_table(pd.DataFrame(params).astype(str))
+    df = pd.DataFrame(params)
+    out = []
+    for eng, d in df.groupby("engine", sort=False):
+        d = d.dropna(axis=1, how="all").drop(columns=["engine", "surface", "subject"], errors="ignore")
+        cols = ["group"] + [c for c in d.columns if c != "group"]
+        out += [f"### {eng}", "", md_table(d[cols].astype(str)), ""]
+    return "\n".join(out)
 
 
 def engines_md(eng_df: pd.DataFrame, failures: list[dict]) -> str:
