@@ -120,7 +120,7 @@ class MujocoCalibration:
 class _Problem:
     """Batched evaluation of parameter sets over the calibration heights."""
 
-    def __init__(self, base: DropScene, heights: Sequence[float], n_ref: int = 201):
+    def __init__(self, base: DropScene, heights: Sequence[float], n_ref: int = 201, nthread: int = 1):
         self.base = base
         self.heights = [float(h) for h in heights]
         self.scenes = [base.with_(height_m=h, contact_velocity_mps=None, name=f"{base.head.name}_{h:g}m")
@@ -135,7 +135,7 @@ class _Problem:
         self.model = self.engine.build(self.scenes[0], sol0, imp0)
         self.x0 = np.stack([self.engine.initial_state(self.model, s) for s in self.scenes])
         self.nstep = max(self.engine.n_steps(s, t) for s, t in zip(self.scenes, taus))
-        self.nthread = 2
+        self.nthread = max(1, int(nthread))
         self.datas = [mujoco.MjData(self.model) for _ in range(self.nthread)]
         self.rollouts = 0
 
@@ -259,18 +259,19 @@ def _achieved(scene: DropScene, heights, solref, solimp) -> list[dict]:
 
 
 def calibrate(scene: DropScene, heights_m: Sequence[float] | None = None, max_rollouts: int = 100,
-              fit_shape: bool = True, tol_pct: float | None = None) -> MujocoCalibration:
+              fit_shape: bool = True, tol_pct: float | None = None, nthread: int = 1) -> MujocoCalibration:
     """Fit solref/solimp to Hertz at the scene's settings (timestep, integrator...).
 
     heights_m: None -> the scene's own height (single-height mode); a list of one height
     -> single; several -> one parameter set fitted jointly (multi_height).
     ``max_rollouts`` bounds the parameter sets simulated. ``fit_shape=False`` fits S only.
+    ``nthread``: rollout threads (default 1, the one-core cost the targets are stated for).
     """
     t_start = time.perf_counter()
     heights = [scene.drop_height_m] if heights_m is None else sorted(float(h) for h in heights_m)
     mode = "single_height" if len(heights) == 1 else "multi_height"
     tol = tol_pct if tol_pct is not None else (TOL_SINGLE_PCT if mode == "single_height" else TOL_MULTI_PCT)
-    prob = _Problem(scene, heights)
+    prob = _Problem(scene, heights, nthread=nthread)
     sol0, imp0 = start_params(scene, heights)
     d0, dmax = imp0[0], imp0[1]
     p0 = _pack(sol0, imp0)

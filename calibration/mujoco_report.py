@@ -1,0 +1,78 @@
+"""Benchmark of the MuJoCo calibration against the issue's targets.
+
+Targets (dt = 1e-4 s, Hertz with gravity during contact as reference):
+* single height: peak acceleration, pulse width, max compression within 1 %, RMS of
+  a(t) - a_hertz(t) <= 1 % of the Hertz peak;
+* one parameter set over 0.15-2.0 m: within 2 % at every height;
+* calibration <= ~100 rollouts and < 2 s on one core.
+
+Single-height calibrations are run at each of the subject's registry heights (Aprica:
+0.376 m on steel; infants: 0.15, 0.30, 2.0 m on aluminium); the multi-height set over
+0.15, 0.3, 0.6, 1.0, 2.0 m on the same surface. ``python -m calibration.mujoco_report``
+prints the table and a pass/fail summary.
+"""
+from __future__ import annotations
+
+import pandas as pd
+
+from calibration.mujoco_fit import DEFAULT_HEIGHTS_M, calibrate
+from scenes import registry
+from scenes.scene import EngineSettings
+
+METRICS = (("peak_accel_g", "peak_accel_err_pct"), ("pulse_width_ms", "pulse_width_err_pct"),
+           ("max_compression_mm", "max_compression_err_pct"))
+
+
+def _subject_setup(subject: str):
+    if registry.canonical_subject(subject) == "aprica":
+        return "steel", [registry.APRICA_HEIGHT_M]
+    return "aluminium", list(registry.INFANT_HEIGHTS_M)
+
+
+def _rows(subject, cal, tol):
+    out = []
+    common = {"subject": subject, "mode": cal.mode, "rollouts": cal.rollouts, "wall_s": cal.wall_s,
+              "solref": tuple(round(v, 6) for v in cal.solref), "solimp": tuple(round(v, 6) for v in cal.solimp),
+              "converged": cal.converged}
+    for a in cal.achieved:
+        for metric, key in METRICS:
+            out.append({**common, "height_m": a["height_m"], "metric": metric,
+                        "mujoco_value": a["mujoco"][metric], "hertz_value": a["hertz"][metric],
+                        "err_pct": a[key], "target_pct": tol, "pass": abs(a[key]) <= tol})
+        if cal.mode == "single_height":
+            out.append({**common, "height_m": a["height_m"], "metric": "curve_rms_pct_of_peak",
+                        "mujoco_value": a["curve_rms_pct"], "hertz_value": 0.0, "err_pct": a["curve_rms_pct"],
+                        "target_pct": 1.0, "pass": a["curve_rms_pct"] <= 1.0})
+    h = cal.heights_m[0] if cal.mode == "single_height" else float("nan")
+    out.append({**common, "height_m": h, "metric": "calibration_rollouts", "mujoco_value": cal.rollouts,
+                "hertz_value": float("nan"), "err_pct": float("nan"), "target_pct": 100, "pass": cal.rollouts <= 100})
+    out.append({**common, "height_m": h, "metric": "calibration_wall_s", "mujoco_value": cal.wall_s,
+                "hertz_value": float("nan"), "err_pct": float("nan"), "target_pct": 2.0, "pass": cal.wall_s < 2.0})
+    return out
+
+
+def benchmark_rows(subjects=("aprica", "neonate", "P12M", "P14M", "P15F"), timestep_s=1e-4) -> pd.DataFrame:
+    """Tidy rows (subject, mode, height_m, metric, mujoco_value, hertz_value, err_pct,
+    rollouts, wall_s, solref, solimp, target_pct, pass, converged)."""
+    rows = []
+    st = EngineSettings(timestep_s=timestep_s)
+    for subj in subjects:
+        surface, heights = _subject_setup(subj)
+        for h in heights:
+            cal = calibrate(registry.drop(subj, surface, h, settings=st))
+            rows += _rows(subj, cal, 1.0)
+        cal = calibrate(registry.drop(subj, surface, DEFAULT_HEIGHTS_M[0], settings=st), list(DEFAULT_HEIGHTS_M))
+        rows += _rows(subj, cal, 2.0)
+    cols = ["subject", "mode", "height_m", "metric", "mujoco_value", "hertz_value", "err_pct", "rollouts",
+            "wall_s", "solref", "solimp", "target_pct", "pass", "converged"]
+    return pd.DataFrame(rows, columns=cols)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    pd.set_option("display.width", 200, "display.max_rows", 500)
+    df = benchmark_rows()
+    print(df.drop(columns=["solref", "solimp"]).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    print("\nworst |err| by mode and metric:")
+    print(df.assign(abs_err=df.err_pct.abs()).groupby(["mode", "metric"]).abs_err.max())
+    print("\nfailures:")
+    print(df[~df["pass"]].drop(columns=["solref", "solimp"]).to_string(index=False))
