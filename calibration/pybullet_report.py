@@ -1,0 +1,103 @@
+"""Benchmark of PyBullet against the exact Hertz law (issue 4 targets), as tidy rows.
+
+``benchmark_rows(subjects, timestep_s)`` returns one row per (subject, mode/criterion,
+height, metric) with the PyBullet value, the Hertz value (``HertzEngine(contact_gravity=
+True)``), the error in %, the simulations and wall time of the calibration that produced
+the parameters, and the parameters (contactStiffness, contactDamping). Modes:
+
+* ``linear:<criterion>``  K fitted at the calibrated height 0.30 m by each criterion
+  (peak_accel, pulse_width, max_compression, curve_lsq), evaluated at 0.15, 0.30, 2.0 m
+  (the peak/pulse trade-off per criterion, and the drift with height);
+* ``scheduled:hertz`` and ``scheduled:hertz_sqrt``  per-step stiffness schedules, at
+  0.15, 0.30, 0.60, 1.0, 2.0 m;
+* ``linear:curve_lsq@dt1e-5``  the LSQ fit at dt 1e-5 (the linear law's own floor).
+
+Metrics: peak_accel_g, pulse_width_ms, max_compression_mm (err_pct = relative error) and
+curve_rms_pct (pybullet_value = RMS % of the Hertz peak, hertz_value 0, err_pct = RMS).
+Targets: linear LSQ within 8 % RMS at the calibrated height; scheduled within 2.5 % at
+every height 0.15-2.0 m at dt 1e-4; 1-D calibrations <= 25 simulations
+(:func:`targets` summarises them). Run ``python -m calibration.pybullet_report``.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from typing import Sequence
+
+import pandas as pd
+
+from calibration import pybullet_fit as pf
+
+CAL_HEIGHT_M = 0.30
+EVAL_HEIGHTS_M = (0.15, 0.30, 2.0)
+SCHEDULE_HEIGHTS_M = (0.15, 0.30, 0.60, 1.0, 2.0)
+_METRICS = (("peak_accel_g", "peak_accel_err_pct"), ("pulse_width_ms", "pulse_width_err_pct"),
+            ("max_compression_mm", "max_compression_err_pct"))
+
+
+def _rows_from(subject, mode, details, simulations, wall_s, K, C, timestep_s, calibrated_height=None):
+    out = []
+    for d in details:
+        base = {"subject": subject, "mode": mode, "height_m": d["height_m"], "timestep_s": timestep_s,
+                "simulations": simulations, "wall_s": wall_s, "contactStiffness": K, "contactDamping": C,
+                "calibrated_height": calibrated_height is not None and abs(d["height_m"] - calibrated_height) < 1e-9}
+        for metric, ek in _METRICS:
+            out.append({**base, "metric": metric, "pybullet_value": d[metric],
+                        "hertz_value": d["hertz_" + metric], "err_pct": d[ek]})
+        out.append({**base, "metric": "curve_rms_pct", "pybullet_value": d["curve_rms_pct"], "hertz_value": 0.0,
+                    "err_pct": d["curve_rms_pct"]})
+    return out
+
+
+def benchmark_rows(subjects: Sequence[str] = ("aprica", "neonate", "P12M", "P14M", "P15F"),
+                   timestep_s: float = 1e-4) -> pd.DataFrame:
+    rows = []
+    for subj in subjects:
+        for crit in pf.CRITERIA:
+            cal = pf.calibrate(subj, [CAL_HEIGHT_M], timestep_s, crit)
+            K, C = cal.params["contactStiffness"], cal.params["contactDamping"]
+            det = pf.evaluate_params(subj, EVAL_HEIGHTS_M, timestep_s, K, C)
+            rows += [dict(r, converged=cal.converged) for r in
+                     _rows_from(subj, f"linear:{crit}", det, cal.simulations, cal.wall_s, K, C, timestep_s,
+                                CAL_HEIGHT_M)]
+        cal = pf.calibrate(subj, [CAL_HEIGHT_M], 1e-5, "curve_lsq")
+        rows += [dict(r, converged=cal.converged) for r in
+                 _rows_from(subj, "linear:curve_lsq@dt1e-5", cal.extra["details"], cal.simulations, cal.wall_s,
+                            cal.contact_stiffness, 0.0, 1e-5, CAL_HEIGHT_M)]
+        for sched in ("hertz", "hertz_sqrt"):
+            t0 = time.perf_counter()
+            cal = pf.scheduled(subj, SCHEDULE_HEIGHTS_M, timestep_s, sched)
+            rows += [dict(r, converged=cal.converged) for r in
+                     _rows_from(subj, f"scheduled:{sched}", cal.extra["details"], cal.simulations,
+                                time.perf_counter() - t0, None, 0.0, timestep_s)]
+    return pd.DataFrame(rows)
+
+
+def targets(df: pd.DataFrame) -> pd.DataFrame:
+    """One row per subject: the three issue targets, measured."""
+    out = []
+    for subj, g in df.groupby("subject", sort=False):
+        lsq = g[(g["mode"] == "linear:curve_lsq") & g["calibrated_height"] & (g["metric"] == "curve_rms_pct")]
+        sch = g[(g["mode"] == "scheduled:hertz") & (g["metric"] != "curve_rms_pct")]
+        sqrt = g[(g["mode"] == "scheduled:hertz_sqrt") & (g["metric"] != "curve_rms_pct")]
+        one_d = g[g["mode"].str.startswith("linear:") & ~g["mode"].str.contains("@")]
+        out.append({"subject": subj,
+                    "lsq_rms_pct": float(lsq["err_pct"].iloc[0]),
+                    "lsq_rms_target_8_met": bool(lsq["err_pct"].iloc[0] <= 8.0),
+                    "scheduled_max_abs_err_pct": float(sch["err_pct"].abs().max()),
+                    "scheduled_target_2p5_met": bool(sch["err_pct"].abs().max() <= 2.5),
+                    "sqrt_schedule_max_abs_err_pct": float(sqrt["err_pct"].abs().max()),
+                    "max_simulations_1d": int(one_d["simulations"].max()),
+                    "simulations_target_25_met": bool(one_d["simulations"].max() <= 25)})
+    return pd.DataFrame(out)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    t0 = time.perf_counter()
+    subjects = tuple(sys.argv[1:]) or ("aprica", "neonate", "P12M", "P14M", "P15F")
+    df = benchmark_rows(subjects)
+    pd.set_option("display.width", 200)
+    cal = df[df["calibrated_height"] & df["mode"].str.startswith("linear:")]
+    print(cal.pivot_table(index=["subject", "mode"], columns="metric", values="err_pct").round(3).to_string())
+    print(targets(df).round(3).to_string())
+    print(f"{len(df)} rows in {time.perf_counter() - t0:.1f} s")
