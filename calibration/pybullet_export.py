@@ -104,6 +104,16 @@ CONTACT_STIFFNESS = {ep["contactStiffness"]!r}  # N/m
 CONTACT_DAMPING = {ep["contactDamping"]!r}  # N s/m
 LATERAL_FRICTION = {ep["lateralFriction"]!r}
 URDF = {urdf_name!r}
+# K = c v0^p fitted per impact speed ({meta["criterion"]}); None when calibrated at one height
+STIFFNESS_LAW = {None if meta.get("stiffness_law") is None else (meta["stiffness_law"]["c"], meta["stiffness_law"]["p"])!r}
+
+
+def contact_stiffness_for_speed(v0_mps):
+    """contactStiffness for a known impact speed (falls back to CONTACT_STIFFNESS)."""
+    if STIFFNESS_LAW is None:
+        return CONTACT_STIFFNESS
+    c, p_ = STIFFNESS_LAW
+    return c * v0_mps ** p_
 
 
 def setup(client=None, use_urdf=False):
@@ -168,6 +178,11 @@ def export(subject: str, timestep_s: float, heights_m: Sequence[float], out_dir:
     # errors of the exported parameters at every height
     achieved = [{k: r[k] for k in ("height_m",) + _ERR}
                 for r in pf.evaluate_params(subject, heights, timestep_s, K, C, surface=surface)]
+    law = None
+    if len(set(heights)) > 1:   # K fitted per impact speed and K = c v0^p, for users who know v0
+        sl = pf.stiffness_law(subject, sorted(set(heights)), timestep_s, criterion, C, surface=surface)
+        law = {k: sl[k] for k in ("c", "p", "law", "max_law_deviation_pct", "converged", "simulations")}
+        law["fits"] = [{k: f[k] for k in ("height_m", "v0_mps", "contactStiffness", "converged")} for f in sl["fits"]]
     stem = f"{name}_pybullet"
     urdf_path, json_path, snip_path = (out_dir / f"{stem}_head.urdf", out_dir / f"{stem}.json",
                                        out_dir / f"{stem}_snippet.py")
@@ -207,6 +222,7 @@ def export(subject: str, timestep_s: float, heights_m: Sequence[float], out_dir:
         "wall_s": cal.wall_s,
         "message": cal.message,
         "restitution": restitution_info,
+        "stiffness_law": law,
         "files": {"urdf": str(urdf_path), "json": str(json_path), "snippet": str(snip_path)},
     }
     _atomic_write(snip_path, snippet_text(meta, urdf_path.name))
