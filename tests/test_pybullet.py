@@ -179,3 +179,13 @@ def test_restitution_damping():
     assert cal.converged and abs(cal.extra["achieved_restitution"] - 0.75) < 1e-3
     assert cal.params["contactDamping"] > 0
     assert cal.extra["damping_effect_pct"]["peak_accel_err_pct"] < 0
+
+
+def test_no_rebound_raises(engine):
+    # heavy damping: the head stops and rests on the spring, never separating
+    engine.contact_stiffness, engine.contact_damping, engine.schedule = 2e4, 2e3, None
+    try:
+        with pytest.raises(EngineError, match="no rebound"):
+            engine.simulate(_scene())
+    finally:
+        engine.contact_damping = 0.0
