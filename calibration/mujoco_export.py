@@ -171,6 +171,9 @@ def export(subject: str, timestep_s: float | None, heights_m: Sequence[float] | 
         "heights_m": cal.heights_m,
         "mode": cal.mode,
         "reference": "Hertz with gravity during contact (m x'' = m g - k x^1.5), engines.hertz",
+        # the engine parameters by their MuJoCo names, at top level and with the settings
+        "solref": [float(v) for v in cal.solref],
+        "solimp": [float(v) for v in cal.solimp],
         "parameters": {**cal.params(), "default_class": class_name(subject)},
         "mass_scaling": {"rule": "solref = (-S, -D) is per unit effective mass: F = m (d/dmax)^2 S x + "
                                  "m (d/dmax) D xdot + m d g, so for mass m' use S' = S m/m', D' = D m/m'",
