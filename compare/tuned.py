@@ -27,20 +27,47 @@ def mujoco_for(scenes, timestep_s: float):
     return MujocoEngine(solref=cal.solref, solimp=cal.solimp), params
 
 
+class _SpeedLawPybullet:
+    """A linear PyBullet contact whose contactStiffness follows the fitted law
+    K = c v0^p for the scene's impact speed (what a user who knows the speed does)."""
+
+    name = "pybullet"
+
+    def __init__(self, law: dict):
+        from engines.pybullet_drop import PybulletEngine
+        self.law = law
+        self.engine = PybulletEngine(contact_stiffness=law["c"])
+
+    def simulate(self, scene):
+        from calibration.pybullet_fit import stiffness_for_speed
+        self.engine.contact_stiffness = stiffness_for_speed(self.law, scene.v0_mps)
+        return self.engine.simulate(scene)
+
+
 def pybullet_for(scenes, timestep_s: float):
+    """Linear contactStiffness, least squares on a(t). One height: a single fit; several:
+    a fit per height and the law K = c v0^p (one linear K over 0.15-2 m drifts by 8-19 %
+    RMS, so the speed law is what is exported and run)."""
     from calibration import pybullet_fit
     from engines.pybullet_drop import PybulletEngine
     base = scenes[0].with_settings(timestep_s=timestep_s)
     hs = _heights(scenes)
-    cal = pybullet_fit.calibrate(base, heights_m=hs, timestep_s=timestep_s, criterion="curve_lsq")
-    K = cal.params["contactStiffness"]
-    worst = max(abs(a[k]) for a in cal.achieved for k in ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct"))
-    params = {"engine": "pybullet", "subject": base.head.name, "surface": base.surface.name, "mode": cal.mode,
-              "criterion": cal.criterion, "timestep_s": timestep_s, "mass_kg": base.mass_kg,
-              "contact_stiffness_N_per_m1.5": base.stiffness_N_per_m1p5, "contactStiffness": float(f"{K:.6g}"),
-              "contactDamping": cal.params.get("contactDamping", 0.0), "converged": cal.converged,
-              "simulations": cal.simulations, "fit_wall_s": round(cal.wall_s, 3), "worst_err_pct": round(worst, 3)}
-    return PybulletEngine(contact_stiffness=K, contact_damping=cal.params.get("contactDamping", 0.0)), params
+    common = {"engine": "pybullet", "subject": base.head.name, "surface": base.surface.name, "criterion": "curve_lsq",
+              "timestep_s": timestep_s, "mass_kg": base.mass_kg, "contact_stiffness_N_per_m1.5": base.stiffness_N_per_m1p5,
+              "contactDamping": 0.0}
+    if len(hs) == 1:
+        cal = pybullet_fit.calibrate(base, heights_m=hs, timestep_s=timestep_s, criterion="curve_lsq")
+        K = cal.params["contactStiffness"]
+        worst = max(abs(a[k]) for a in cal.achieved for k in ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct"))
+        params = {**common, "mode": cal.mode, "contactStiffness": float(f"{K:.6g}"), "converged": cal.converged,
+                  "simulations": cal.simulations, "fit_wall_s": round(cal.wall_s, 3), "worst_err_pct": round(worst, 3)}
+        return PybulletEngine(contact_stiffness=K, contact_damping=cal.params.get("contactDamping", 0.0)), params
+    law = pybullet_fit.stiffness_law(base, heights_m=hs, timestep_s=timestep_s, criterion="curve_lsq")
+    worst = max(abs(f[k]) for f in law["fits"] for k in ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct"))
+    params = {**common, "mode": "speed_law", "contactStiffness": law["law"], "converged": law["converged"],
+              "simulations": law["simulations"], "worst_err_pct": round(worst, 3),
+              "max_law_deviation_pct": round(law["max_law_deviation_pct"], 3)}
+    return _SpeedLawPybullet(law), params
 
 
 def pybullet_scheduled_for(scenes, timestep_s: float):
