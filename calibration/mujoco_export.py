@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -35,6 +33,7 @@ from engines.base import Trajectory
 from engines.mujoco_drop import GAP_M, MujocoEngine
 from scenes import registry
 from scenes.scene import EngineSettings
+from compare.io import write_text
 
 _SETTINGS_KEYS = ("integrator", "solver", "cone", "condim", "duration_s")
 
@@ -45,21 +44,6 @@ def _f(v: float) -> str:
 
 def _vec(vs) -> str:
     return " ".join(_f(v) for v in vs)
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def class_name(subject: str) -> str:
@@ -190,7 +174,7 @@ def export(subject: str, timestep_s: float | None, heights_m: Sequence[float] | 
         record["elastic_parameters"] = elastic.params()
     if kw.get("timestep_search"):
         record["timestep_search"] = max_timestep_within(cal)
-    _atomic_write(paths["default_class_mjcf"], snippet_xml(cal))
-    _atomic_write(paths["scene_mjcf"], scene_xml(cal, gravity_mps2=scene.gravity_mps2))
-    _atomic_write(paths["json"], json.dumps(record, indent=2, default=float) + "\n")
+    write_text(paths["default_class_mjcf"], snippet_xml(cal))
+    write_text(paths["scene_mjcf"], scene_xml(cal, gravity_mps2=scene.gravity_mps2))
+    write_text(paths["json"], json.dumps(record, indent=2, default=float) + "\n")
     return record

@@ -23,34 +23,15 @@ Keyword options: ``surface`` ("aluminium"), ``contact_damping`` (fixed C, defaul
 from __future__ import annotations
 
 import json
-import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any, Sequence
 
 from calibration import pybullet_fit as pf
 from engines.pybullet_drop import PLANE_STIFFNESS, PybulletEngine, pybullet_version
 from scenes import registry
+from compare.io import write_text
 
 _ERR = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct", "curve_rms_pct")
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 def urdf_text(name: str, mass_kg: float, radius_m: float, stiffness: float, damping: float,
@@ -93,7 +74,6 @@ Criterion {meta["criterion"]!r} ({meta["mode"]}), timestep {meta["timestep_s"]!r
 PyBullet {meta["engine_version"]}. Start the drop at touchdown (centre at z = R, vz = -v0) or above it.
 The calibration holds only at this timestep with numSubSteps 0 and contactSlop 0.
 """
-import math
 import pybullet as p
 
 TIMESTEP_S = {meta["timestep_s"]!r}
@@ -186,7 +166,7 @@ def export(subject: str, timestep_s: float, heights_m: Sequence[float], out_dir:
     stem = f"{name}_pybullet"
     urdf_path, json_path, snip_path = (out_dir / f"{stem}_head.urdf", out_dir / f"{stem}.json",
                                        out_dir / f"{stem}_snippet.py")
-    _atomic_write(urdf_path, urdf_text(name, s0.mass_kg, s0.head.radius_m, K, C, lateral_friction))
+    write_text(urdf_path, urdf_text(name, s0.mass_kg, s0.head.radius_m, K, C, lateral_friction))
     # re-simulate from the written URDF (its <contact> block supplies K, C, friction)
     eng = PybulletEngine(urdf_path=urdf_path, lateral_friction=lateral_friction)
     try:
@@ -225,6 +205,6 @@ def export(subject: str, timestep_s: float, heights_m: Sequence[float], out_dir:
         "stiffness_law": law,
         "files": {"urdf": str(urdf_path), "json": str(json_path), "snippet": str(snip_path)},
     }
-    _atomic_write(snip_path, snippet_text(meta, urdf_path.name))
-    _atomic_write(json_path, json.dumps(meta, indent=2, default=float) + "\n")
+    write_text(snip_path, snippet_text(meta, urdf_path.name))
+    write_text(json_path, json.dumps(meta, indent=2, default=float) + "\n")
     return meta

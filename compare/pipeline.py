@@ -6,7 +6,6 @@ import time
 import traceback
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from calibration import paper_model

@@ -12,13 +12,11 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-import traceback
 from pathlib import Path
 
 if __package__ in (None, ""):  # run as a script: make the repo importable without install
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import pandas as pd  # noqa: E402
 
 from compare import io  # noqa: E402
 from compare.pipeline import run  # noqa: E402
