@@ -87,13 +87,29 @@ def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: b
             g = df.assign(abs_err=df.err_pct.abs()).groupby(["mode", "metric"]).agg(
                 worst_abs_err_pct=("abs_err", "max"), target_pct=("target_pct", "first"), all_pass=("pass", "all"),
                 max_rollouts=("rollouts", "max"), max_wall_s=("wall_s", "max")).reset_index()
-            return g
+            from calibration import mujoco_fit
+            from scenes import EngineSettings
+            ts = []
+            for subj, surf, h in (("aprica", "steel", 0.376), ("neonate", "aluminium", 0.30), ("P14M", "aluminium", 0.30)):
+                cal = mujoco_fit.calibrate(registry.drop(subj, surf, h, settings=EngineSettings(timestep_s=1e-4)))
+                r = mujoco_fit.max_timestep_within(cal, tol_pct=1.0)
+                ts.append({"subject": subj, "height_m": h, "calibrated_at_s": 1e-4,
+                           "max_timestep_peak_within_1pct_s": r["max_timestep_s"],
+                           "max_timestep_all_metrics_within_1pct_s": r["max_timestep_all_metrics_s"],
+                           "limited_by_grid_2e-3": r["limited_by_grid"]})
+            return g, pd.DataFrame(ts)
         g = step("targets:mujoco", mj_targets)
         if g is not None:
             targets_md += ["### MuJoCo (issue targets, dt = 1e-4 s; `targets_mujoco.csv` has every row)", "",
                            "Single height: each subject calibrated at each of its heights (target 1 %); multi height: one "
                            "set over 0.15-2.0 m (target 2 %). Rollouts are parameter sets simulated per calibration.", "",
-                           report.md_table(g.round(4)), ""]
+                           report.md_table(g[0].round(4)), "",
+                           "Largest timestep (24 log-spaced values 1e-5..2e-3 s, parameters not refitted) at which the "
+                           "set calibrated at 1e-4 s stays within 1 % of Hertz (peak acceleration; all three metrics):", "",
+                           report.md_table(g[1]), "",
+                           "Caution: past ~20 steps per pulse (the engine's own guard, which refuses such timesteps) "
+                           "the errors are not monotonic in dt and a sampled peak can land within 1 % by chance; "
+                           "treat timesteps above pulse/20 as unsupported even where this table passes them.", ""]
     if not quick and "pybullet" in engine_list:
         def pb_targets():
             from calibration import pybullet_report
