@@ -129,17 +129,16 @@ def run_engine(name: str, quick: bool = False, subjects=None, timestep_s: float 
     return {"rows": pd.DataFrame(rows), "failures": failures, "params": params}
 
 
-def _hertz_rows_for_glance(rep) -> tuple[float, float]:
+def _hertz_corridor_share_pct(rep) -> float:
     t = rep[rep.table.isin(["Table 5", "Table 6", "Table 7", "Table 8"]) & rep.test_sd.notna() & (rep.direction == "all")]
-    inside = t.in_corridor_gravity.astype(bool)
-    return 0.0, float(inside.mean() * 100) if len(t) else float("nan")
+    return float(t.in_corridor_gravity.astype(bool).mean() * 100) if len(t) else float("nan")
 
 
 def at_a_glance_md(rep, eng_df) -> str:
     from compare.report import md_table
     rows = []
     if rep is not None:
-        _, share = _hertz_rows_for_glance(rep)
+        share = _hertz_corridor_share_pct(rep)
         rows.append({"engine": "hertz (reference, gravity on)", "worst departure from Hertz [%]": 0.0,
                      "median departure from Hertz [%]": 0.0, "share of rows inside infant corridors [%]": share})
     if eng_df is not None and len(eng_df):
