@@ -185,6 +185,16 @@ def _check_criterion(criterion: str) -> None:
         raise ValueError(f"unknown criterion {criterion!r}; valid: {', '.join(CRITERIA)}")
 
 
+def _bounded_log_fit(obj, lo: float, hi: float, max_evaluations: int):
+    """Bounded Brent minimisation of obj(log K) on [lo, hi]; an optimum on a bound is
+    not converged. Returns (best log K, converged, on_bound, scipy result)."""
+    res = optimize.minimize_scalar(obj, bounds=(lo, hi), method="bounded",
+                                   options={"xatol": 2e-4, "maxiter": max_evaluations})
+    best = float(res.x)
+    on_bound = min(best - lo, hi - best) < 1e-3
+    return best, bool(res.success) and not on_bound, on_bound, res
+
+
 # --- the 1-D stiffness calibration -----------------------------------------------------------
 def calibrate(subject: str | DropScene, heights_m: Sequence[float] = (0.30,), timestep_s: float = 1e-4,
               criterion: str = "curve_lsq", contact_damping: float = 0.0, lateral_friction: float = 0.5,
@@ -224,11 +234,7 @@ def calibrate(subject: str | DropScene, heights_m: Sequence[float] = (0.30,), ti
             def obj(lk):
                 return float(np.sqrt(np.mean([r["curve_rms_pct"] ** 2 for r in evaluate(lk)])))
 
-            res = optimize.minimize_scalar(obj, bounds=(lo, hi), method="bounded",
-                                           options={"xatol": 2e-4, "maxiter": max_evaluations})
-            best = float(res.x)
-            on_bound = min(best - lo, hi - best) < 1e-3
-            converged = bool(res.success) and not on_bound
+            best, converged, on_bound, res = _bounded_log_fit(obj, lo, hi, max_evaluations)
             message = f"bounded Brent in log K on [{math.exp(lo):.4g}, {math.exp(hi):.4g}] N/m: {res.message}"
             if on_bound:
                 message += "; optimum on a bound"
@@ -263,11 +269,7 @@ def calibrate(subject: str | DropScene, heights_m: Sequence[float] = (0.30,), ti
             def obj(lk):
                 return float(np.mean([r[ek] ** 2 for r in evaluate(lk)]))
 
-            res = optimize.minimize_scalar(obj, bounds=(lo, hi), method="bounded",
-                                           options={"xatol": 2e-4, "maxiter": max_evaluations})
-            best = float(res.x)
-            on_bound = min(best - lo, hi - best) < 1e-3
-            converged = bool(res.success) and not on_bound
+            best, converged, _, res = _bounded_log_fit(obj, lo, hi, max_evaluations)
             message = f"multi-height least squares of {ek}, bounded Brent: {res.message}"
     except _Done as done:
         best = float(done.args[0])
