@@ -88,7 +88,7 @@ def run_engine(name: str, quick: bool = False, subjects=None, timestep_s: float 
     for s in scen:
         groups[(s.head.name, s.surface.name, round(s.stiffness_N_per_m1p5, 6), s.head.mass_kg)].append(s)
     refs = _test_refs()
-    rows, failures, params = [], [], []
+    rows, failures, params, traces = [], [], [], {}
     hertz = HertzEngine(contact_gravity=True)
     n_done, n_all = 0, len(scen)
     for key, members in groups.items():
@@ -113,6 +113,8 @@ def run_engine(name: str, quick: bool = False, subjects=None, timestep_s: float 
                 ref = hertz.simulate(s)
                 m, mh = metrics(tr), metrics(ref)
                 m["curve_rms_pct"], mh["curve_rms_pct"] = curve_rms_pct(tr, ref), 0.0
+                if s.name in QUICK_SCENARIOS:  # kept for the overlay figures
+                    traces[s.name] = (tr, ref)
             except Exception as e:
                 failures.append({"case": s.name, "engine": name, "stage": "simulate", "error": f"{type(e).__name__}: {e}"})
                 continue
@@ -126,7 +128,7 @@ def run_engine(name: str, quick: bool = False, subjects=None, timestep_s: float 
                     rows.append({"case": s.name, "engine": name, "metric": q, "value": m[q], "reference": mean,
                                  "reference_kind": f"test ({table})", "diff_pct": (m[q] / mean - 1) * 100,
                                  "in_corridor": inside, "group": p["group"]})
-    return {"rows": pd.DataFrame(rows), "failures": failures, "params": params}
+    return {"rows": pd.DataFrame(rows), "failures": failures, "params": params, "traces": traces}
 
 
 def _hertz_corridor_share_pct(rep) -> float:
@@ -182,25 +184,25 @@ def engines_md(eng_df: pd.DataFrame, failures: list[dict]) -> str:
     return "\n".join(out)
 
 
-def figures(out_dir, eng_df: pd.DataFrame) -> None:
-    """Acceleration overlays and force-compression curves for a few scenarios."""
+def figures(out_dir, traces: dict) -> None:
+    """Acceleration overlays and force-compression curves of the runs' own trajectories.
+
+    traces: engine -> scenario -> (trajectory, Hertz reference), from :func:`run_engine`.
+    """
     import matplotlib.pyplot as plt
     from compare.report import ENGINE_COLOURS
-    cases = [c for c in QUICK_SCENARIOS if c in set(eng_df.case)]
-    engines = sorted(set(eng_df.engine))
-    fig, axs = plt.subplots(1, max(len(cases), 1), figsize=(4 * max(len(cases), 1), 3.5), squeeze=False)
-    fig2, axs2 = plt.subplots(1, max(len(cases), 1), figsize=(4 * max(len(cases), 1), 3.5), squeeze=False)
+    cases = [c for c in QUICK_SCENARIOS if any(c in t for t in traces.values())]
+    n = max(len(cases), 1)
+    fig, axs = plt.subplots(1, n, figsize=(4 * n, 3.5), squeeze=False)
+    fig2, axs2 = plt.subplots(1, n, figsize=(4 * n, 3.5), squeeze=False)
     for i, c in enumerate(cases):
-        s = registry.scenario(c).with_settings(timestep_s=TIMESTEP_S)
-        ref = HertzEngine(contact_gravity=True).simulate(s)
+        ref = next(t[c][1] for t in traces.values() if c in t)
         axs[0, i].plot(ref.t_s * 1e3, ref.a_mps2 / G_MPS2, color=ENGINE_COLOURS["hertz"], label="Hertz")
         axs2[0, i].plot(ref.x_m * 1e3, ref.force_N, color=ENGINE_COLOURS["hertz"], label="Hertz")
-        for e in engines:
-            try:
-                engine, _ = _tuner(e)([s], TIMESTEP_S)
-                tr = engine.simulate(s)
-            except Exception:
+        for e, by_case in sorted(traces.items()):
+            if c not in by_case:
                 continue
+            tr = by_case[c][0]
             sel = (tr.t_s > -1e-3) & (tr.t_s < ref.t_s[-1] * 1.3)
             axs[0, i].plot(tr.t_s[sel] * 1e3, tr.a_mps2[sel] / G_MPS2, "--", color=ENGINE_COLOURS.get(e), label=e)
             axs2[0, i].plot(tr.x_m[sel] * 1e3, tr.force_N[sel], "--", color=ENGINE_COLOURS.get(e), label=e)

@@ -65,7 +65,7 @@ def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: b
         io.write_csv(out / "range_estimate.csv", rng)
 
     engine_list = engines if engines is not None else engine_runs.available()
-    eng_frames, eng_failures, eng_params = [], [], []
+    eng_frames, eng_failures, eng_params, eng_traces = [], [], [], {}
     for name in engine_list:
         if name in ("hertz", "hertz_eq1"):
             continue
@@ -75,6 +75,7 @@ def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: b
             eng_frames.append(res["rows"])
             eng_failures.extend(res["failures"])
             eng_params.extend(res.get("params", []))
+            eng_traces[name] = res.get("traces", {})
             if res["failures"]:
                 steps[-1]["status"] = "partial"
                 steps[-1]["error"] = f"{len(res['failures'])} case(s) failed"
@@ -140,8 +141,8 @@ def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: b
         if (mb is None and "age" in fig_name) or (rep is None and fig_name in ("fig:table11", "fig:corridors")):
             continue
         step(fig_name, fn)
-    if eng_frames:
-        step("fig:engines", lambda: engine_runs.figures(out, eng_df))
+    if any(eng_traces.values()):
+        step("fig:engines", lambda: engine_runs.figures(out, eng_traces))
 
     summary = pd.concat([summary_from_reproduction(rep) if rep is not None else pd.DataFrame(columns=SUMMARY_COLUMNS),
                          eng_df[SUMMARY_COLUMNS] if len(eng_df) else pd.DataFrame(columns=SUMMARY_COLUMNS)],
