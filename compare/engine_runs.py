@@ -18,12 +18,13 @@ import pandas as pd
 
 from compare import io
 from compare.metrics import curve_rms_pct, metrics
-from compare.reproduce import load
+from compare.reproduce import scenario_for, load
 from engines.hertz import HertzEngine
 from scenes import G_MPS2, registry
 
 TIMESTEP_S = 1e-4
-METRICS = ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "time_to_peak_ms", "peak_force_N", "hic15")
+METRICS = ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "time_to_peak_ms", "peak_force_N", "hic15",
+           "loading_jerk_g_per_ms")
 QUICK_SCENARIOS = ("aprica_steel_base", "neonate_aluminium_15cm", "neonate_aluminium_30cm", "P14M_aluminium_30cm")
 
 # engine name -> "module:function"; function(scenes: list[DropScene], timestep_s) -> (Engine, params dict)
@@ -55,17 +56,36 @@ def _tuner(name: str) -> Callable:
 
 
 def _test_refs() -> dict:
-    """scenario -> quantity -> (mean, sd, table) for the 'all directions' test rows."""
+    """scenario -> quantity -> [(mean, sd, label)] for every external reference of that case.
+
+    Labels: ``test (Table 5)`` for the all-direction infant means (Tables 5-9), ``test
+    (Table 12, vertex)`` for the per-direction means of Tables 12-15 (the sphere model is
+    the same for every direction, so each direction's corridor is checked separately),
+    ``test (Table 2)`` for the Aprica dummy and ``li2013_fe (Table 11)`` for Li et al.'s FE
+    values on concrete and hard foam (no SD).
+    """
     inf = load("infant_drop_tests")
-    inf = inf[(inf.kind == "test") & (inf.direction == "all")]
-    out: dict = defaultdict(dict)
+    inf = inf[inf.kind == "test"]
+    out: dict = defaultdict(lambda: defaultdict(list))
     for _, r in inf.iterrows():
         scen = f"{registry.canonical_subject(r.subject)}_aluminium_{round(r.height_m * 100):d}cm"
-        out[scen][r.quantity] = (r["mean"], r["sd"], r.table)
+        label = f"test ({r.table})" if r.direction == "all" else f"test ({r.table}, {r.direction})"
+        out[scen][r.quantity].append((r["mean"], r["sd"], label))
     ap = load("aprica_dummy")
     for _, r in ap[(ap.kind == "test") & (ap.case == "base") & (ap.quantity != "restitution")].iterrows():
-        out["aprica_steel_base"][r.quantity] = (r.value, np.nan, r.table)
+        out["aprica_steel_base"][r.quantity].append((r.value, np.nan, f"test ({r.table})"))
+    li = load("li2013_fe")
+    for _, r in li[li.kind == "li2013_fe"].iterrows():
+        scen = scenario_for(r.subject, r.height_m, r.surface)
+        out[scen]["peak_accel_g"].append((r.peak_accel_g, np.nan, f"li2013_fe ({r.table})"))
     return out
+
+
+def in_corridor(value: float, mean: float, sd: float):
+    """True when ``value`` lies in mean +- 1 SD (inclusive); NA when the reference has no SD."""
+    if sd is None or not np.isfinite(sd):
+        return pd.NA
+    return bool(mean - sd <= value <= mean + sd)
 
 
 def select_scenarios(quick: bool, subjects) -> list:
@@ -122,12 +142,10 @@ def run_engine(name: str, quick: bool = False, subjects=None, timestep_s: float 
                 rows.append({"case": s.name, "engine": name, "metric": q, "value": m[q], "reference": mh[q],
                              "reference_kind": "hertz", "diff_pct": (m[q] / mh[q] - 1) * 100 if q != "curve_rms_pct" else m[q],
                              "in_corridor": pd.NA, "group": p["group"]})
-                if q in refs.get(s.name, {}):
-                    mean, sd, table = refs[s.name][q]
-                    inside = pd.NA if np.isnan(sd) else bool(mean - sd <= m[q] <= mean + sd)
+                for mean, sd, label in refs.get(s.name, {}).get(q, []):
                     rows.append({"case": s.name, "engine": name, "metric": q, "value": m[q], "reference": mean,
-                                 "reference_kind": f"test ({table})", "diff_pct": (m[q] / mean - 1) * 100,
-                                 "in_corridor": inside, "group": p["group"]})
+                                 "reference_kind": label, "diff_pct": (m[q] / mean - 1) * 100,
+                                 "in_corridor": in_corridor(m[q], mean, sd), "group": p["group"]})
     return {"rows": pd.DataFrame(rows), "failures": failures, "params": params, "traces": traces}
 
 
@@ -152,7 +170,8 @@ def at_a_glance_md(rep, eng_df) -> str:
                          "share of rows inside infant corridors [%]": float(c.in_corridor.astype(bool).mean() * 100) if len(c) else float("nan")})
     txt = md_table(pd.DataFrame(rows), ".3g")
     return txt + ("\n\nDepartures from Hertz are over peak acceleration, pulse width and max compression, every "
-                  "scenario run; corridors are test mean +- 1 SD of Tables 5-8 (peak acceleration and pulse width).")
+                  "scenario run; corridors are test mean +- 1 SD of Tables 5-8 (peak acceleration and pulse width) and of Tables 12-15 "
+                  "(peak acceleration per impact direction; the sphere model is the same for every direction).")
 
 
 def params_md(params: list[dict]) -> str:
@@ -174,11 +193,10 @@ def engines_md(eng_df: pd.DataFrame, failures: list[dict]) -> str:
     out = ["### Departure from Hertz (% unless curve_rms_pct, which is % of peak)", "", md_table(piv.round(3)), ""]
     summ = h.groupby(["engine", "metric"]).diff_pct.agg(worst=lambda s: s.abs().max(), median=lambda s: s.abs().median()).reset_index()
     out += ["### Worst and median |departure| per engine and metric", "", md_table(summ.round(3)), ""]
-    t = eng_df[eng_df.reference_kind.str.startswith("test")]
-    if len(t):
-        out += ["### Against the infant test means (corridor = mean +- SD)", "",
-                md_table(t[["case", "engine", "metric", "value", "reference", "reference_kind", "diff_pct", "in_corridor"]].round(3)), ""]
-    out += ["![engines](figures/engines_accel.png)", "", "![force-compression](figures/engines_force_compression.png)", ""]
+    out += ["Rows against the infant test data and Li et al.'s FE values are in each study's section of "
+            "*The paper reproduced* below; every row is in `engine_rows.csv`.", ""]
+    out += ["![departures from Hertz](figures/engines_hertz_departures.png)", "",
+            "![engines](figures/engines_accel.png)", "", "![force-compression](figures/engines_force_compression.png)", ""]
     if failures:
         out += ["### Failed cases", "", md_table(pd.DataFrame(failures)), ""]
     return "\n".join(out)

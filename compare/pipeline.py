@@ -9,7 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from calibration import paper_model
-from compare import engine_runs, io, report
+from compare import engine_figures, engine_runs, html_report, io, report
 from compare.reproduce import reproduction_table, table_average_check
 from scenes import registry
 
@@ -143,6 +143,10 @@ def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: b
         step(fig_name, fn)
     if any(eng_traces.values()):
         step("fig:engines", lambda: engine_runs.figures(out, eng_traces))
+    if len(eng_df):
+        step("fig:engine_rows", lambda: engine_figures.all_figures(out, eng_df, rep))
+    elif rep is not None:
+        step("fig:directions", lambda: engine_figures.direction_corridors(out, eng_df, rep))
 
     summary = pd.concat([summary_from_reproduction(rep) if rep is not None else pd.DataFrame(columns=SUMMARY_COLUMNS),
                          eng_df[SUMMARY_COLUMNS] if len(eng_df) else pd.DataFrame(columns=SUMMARY_COLUMNS)],
@@ -158,14 +162,48 @@ def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: b
         if inc is not None:
             io.write_csv(out / "inconsistencies_measured.csv", inc)
     console = engine_runs.console_summary(summary, eng_df)
-    step("report", lambda: io.write_text(out / "report.md", build_markdown(
-        rep, mb, rng, results.get("checks"), inc, eng_df, eng_failures, eng_params, steps, quick,
-        results.get("targets_md", ""))))
+    def write_report():
+        md = build_markdown(rep, mb, rng, results.get("checks"), inc, eng_df, eng_failures, eng_params, steps, quick,
+                            results.get("targets_md", ""))
+        io.write_text(out / "report.md", md)
+        io.write_text(out / "report.html", html_report.markdown_to_html(md, out))
+    step("report", write_report)
     status = {"steps": steps, "quick": quick, "engines": engine_list,
               "failed_cases": len(eng_failures), "complete": True}
     io.write_json(out / "manifest.json", status)  # last: its presence means the run finished
     status["console_summary"] = console
     return status
+
+
+# (tables, section title, figures): one report section per study of the paper
+STUDIES = (
+    (["Table 2", "Table 3", "Table 4"], "Aprica dummy (Tables 2-4)", ["aprica_history.png"]),
+    (["Table 5", "Table 6"], "Neonates, 15 and 30 cm (Tables 5-6)", ["infant_corridors.png", "engines_corridor_departures.png"]),
+    (["Table 7", "Table 8"], "5-, 9-, 11-month heads (Tables 7-8)", []),
+    (["Table 9"], "2 m drops (Table 9, Figures 4-6)", ["drops_2m.png", "engines_jerk_2m.png"]),
+    (["Table 10"], "P05F dynamic compression (Table 10)", []),
+    (["Table 11"], "Concrete and hard foam vs Li et al. 2013 FE (Table 11, Figure 9)",
+     ["table11_soft_surfaces.png", "engines_soft_surfaces.png"]),
+    (["Table 12", "Table 13", "Table 14", "Table 15"], "Impact direction (Tables 12-15)", ["direction_corridors.png"]),
+)
+
+
+def study_engine_md(eng_df, tables) -> list[str]:
+    """The engine rows checked against one study's test values, with the share inside its corridors."""
+    if eng_df is None or not len(eng_df):
+        return []
+    pat = "|".join(rf"\({t}[,)]" for t in tables)
+    t = eng_df[eng_df.reference_kind.str.contains(pat)]
+    if not len(t):
+        return []
+    L = [f"Tuned engines against these tables' test values ({len(t)} rows):", ""]
+    c = t[t.in_corridor.notna()]
+    if len(c):
+        share = c.groupby("engine").in_corridor.agg(lambda s: f"{s.astype(bool).mean() * 100:.0f} % of {len(s)}")
+        L += ["Inside the corridor (mean +- 1 SD): " + "; ".join(f"{e} {v}" for e, v in share.items()) + ".", ""]
+    L += [report.md_table(t[["case", "engine", "metric", "value", "reference", "reference_kind", "diff_pct",
+                             "in_corridor"]].round(3)), ""]
+    return L
 
 
 def build_markdown(rep, mb, rng, checks, inc, eng_df, eng_failures, eng_params, steps, quick, targets_md="") -> str:
@@ -201,18 +239,14 @@ def build_markdown(rep, mb, rng, checks, inc, eng_df, eng_failures, eng_params, 
               "Individual neonates' k/m is derived from their Table 5 peak-acceleration estimate (Loyd's individual "
               "masses and circumferences are not in the paper), so their Table 5 acceleration rows agree by "
               "construction; Table 6 and the pulse widths are then independent checks.", ""]
-        for tables, title in ((["Table 2", "Table 3", "Table 4"], "Aprica dummy (Tables 2-4)"),
-                              (["Table 5", "Table 6"], "Neonates, 15 and 30 cm (Tables 5-6)"),
-                              (["Table 7", "Table 8"], "5-, 9-, 11-month heads (Tables 7-8)"),
-                              (["Table 9"], "2 m drops (Table 9)"), (["Table 10"], "P05F dynamic compression (Table 10)"),
-                              (["Table 11"], "Concrete and hard foam vs Li et al. 2013 FE (Table 11)"),
-                              (["Table 12", "Table 13", "Table 14", "Table 15"], "Impact direction (Tables 12-15)")):
+        for tables, title, figs in STUDIES:
             t = rep[rep.table.isin(tables)][["table", "scenario", "direction", "quantity", "ours_eq1", "ours_gravity",
                                             "paper_model", "test_mean", "test_sd", "eq1_vs_paper_pct", "gravity_vs_test_pct",
                                             "in_corridor_gravity"]]
             L += [f"### {title}", "", md(t.round(3)), ""]
-        L += ["![Aprica histories](figures/aprica_history.png)", "", "![Infant corridors](figures/infant_corridors.png)", "",
-              "![2 m drops](figures/drops_2m.png)", "", "![Soft surfaces](figures/table11_soft_surfaces.png)", ""]
+            L += study_engine_md(eng_df, tables)
+            for f in figs:
+                L += [f"![{title}](figures/{f})", ""]
     if mb is not None:
         L += ["## Model building (Appendix Eq. A-1 ... A-5a)", "",
               "Each reading of the paper's procedure; residuals against the paper's stated k and E. The paper says "

@@ -28,7 +28,7 @@ def hertz_metrics(scenario_name: str, contact_gravity: bool) -> dict[str, float]
     return metrics(HertzEngine(contact_gravity=contact_gravity).simulate(registry.scenario(scenario_name)))
 
 
-def _scenario_for(subject: str, height_m: float, surface: str = "aluminium") -> str:
+def scenario_for(subject: str, height_m: float, surface: str = "aluminium") -> str:
     subj = {"P13M": "P12M"}.get(subject, subject)  # Table 11's "P13M [5-month old]" is P12M
     return f"{registry.canonical_subject(subj)}_{surface}_{round(height_m * 100):d}cm"
 
@@ -68,14 +68,14 @@ def reproduction_table() -> pd.DataFrame:
     inf = load("infant_drop_tests")
     inf = inf[inf.kind.isin(["test", "paper_model"])]
     t = _rows_from(inf, ["table", "subject", "height_m", "direction", "quantity"], "mean")
-    t["scenario"] = [_scenario_for(s, h) for s, h in zip(t.subject, t.height_m)]
+    t["scenario"] = [scenario_for(s, h) for s, h in zip(t.subject, t.height_m)]
     parts.append(t)
     # Table 11: soft surfaces vs Li et al. 2013 FE
     li = load("li2013_fe").copy()
     li["quantity"] = "peak_accel_g"
     li["sd"] = np.nan
     t = _rows_from(li, ["table", "subject", "surface", "height_m", "quantity"], "peak_accel_g")
-    t["scenario"] = [_scenario_for(s, h, surface=sf) for s, h, sf in zip(t.subject, t.height_m, t.surface)]
+    t["scenario"] = [scenario_for(s, h, surface=sf) for s, h, sf in zip(t.subject, t.height_m, t.surface)]
     t["direction"] = "all"
     parts.append(t)
     df = pd.concat(parts, ignore_index=True, sort=False)

@@ -4,7 +4,9 @@
 
 Writes (atomically) ``summary.csv`` (tidy: case, engine, metric, value, reference,
 reference_kind, diff_pct), ``reproduction.csv``, ``model_building.csv``,
-``report.md``, ``figures/*.png`` and, last, ``manifest.json`` (status of every step).
+``engine_rows.csv`` (every engine row vs Hertz, the infant corridors of Tables 5-9 and
+12-15 and Li et al.'s FE values), ``report.md``, the self-contained ``report.html``,
+``figures/*.png`` and, last, ``manifest.json`` (status of every step).
 Exit code 0 when every case succeeded, 1 otherwise (all other results still written).
 """
 from __future__ import annotations
@@ -36,7 +38,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     status = run(out, quick=args.quick, engines=engines, subjects=subjects, progress=not args.no_progress)
     failed = [s for s in status["steps"] if s["status"] != "ok"]
-    print(f"\nresults in {out}/ ({time.perf_counter() - t0:.1f} s): report.md, summary.csv, figures/")
+    print(f"\nresults in {out}/ ({time.perf_counter() - t0:.1f} s): report.html, report.md, summary.csv, figures/")
     if status.get("console_summary") is not None:
         print(status["console_summary"])
     for s in failed:
