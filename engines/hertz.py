@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy import integrate, optimize, special
@@ -128,6 +129,14 @@ def peaks_gravity(m, k, v0, g: float = 9.81) -> HertzPeaks:
         th[idx] = _gravity_time_to(1.0, km, float(d[idx]), g)
     f = k * d ** 1.5
     return HertzPeaks(d, f, f / m, 2 * th, th, contact_gravity=True)
+
+
+@lru_cache(maxsize=4096)
+def pulse_and_compression(m: float, k: float, v0: float, g: float = 9.81) -> tuple[float, float]:
+    """(pulse width s, max compression m) of the law with gravity, as floats; cached
+    because the engines' timestep guard asks for the same few laws on every drop."""
+    p = peaks_gravity(m, k, v0, g)
+    return float(p.pulse_width_s), float(p.max_compression_m)
 
 
 def history(m: float, k: float, v0: float, t_s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -38,7 +38,7 @@ import mujoco
 from mujoco import rollout as mj_rollout
 
 from engines.base import EngineError, TimestepTooCoarseError, Trajectory
-from engines.hertz import peaks_gravity
+from engines.hertz import pulse_and_compression as _hertz_pulse
 from scenes import DropScene
 from scenes.scene import SceneError
 
@@ -121,8 +121,8 @@ def hertz_start_params(k: float, m: float, d_m: float, shape: Sequence[float] = 
 
 def default_params(scene: DropScene) -> tuple[tuple[float, float], tuple]:
     """Uncalibrated default: the closed-form start map at the scene's own Hertz compression."""
-    p = peaks_gravity(scene.mass_kg, scene.stiffness_N_per_m1p5, scene.v0_mps, scene.gravity_mps2)
-    return hertz_start_params(scene.stiffness_N_per_m1p5, scene.mass_kg, float(p.max_compression_m))
+    _, d = _hertz_pulse(scene.mass_kg, scene.stiffness_N_per_m1p5, scene.v0_mps, scene.gravity_mps2)
+    return hertz_start_params(scene.stiffness_N_per_m1p5, scene.mass_kg, d)
 
 
 def build_spec(scene: DropScene, solref, solimp, margin: float = 0.0, gap_m: float = GAP_M) -> mujoco.MjSpec:
@@ -185,7 +185,8 @@ class MujocoEngine:
     # ---------------------------------------------------------------------------------
     def resolve_params(self, scene: DropScene) -> tuple[tuple, tuple, str]:
         opts = dict(scene.settings.options or {})
-        dref, dimp = default_params(scene)
+        need_default = (self.solref is None and "solref" not in opts) or (self.solimp is None and "solimp" not in opts)
+        dref, dimp = default_params(scene) if need_default else (None, None)
         solref, src_r = (self.solref, "engine") if self.solref is not None else \
             ((tuple(opts["solref"]), "scene.options") if "solref" in opts else (dref, "default_start_map"))
         solimp, src_i = (self.solimp, "engine") if self.solimp is not None else \
@@ -197,8 +198,7 @@ class MujocoEngine:
 
     def check_resolution(self, scene: DropScene) -> float:
         """Raise TimestepTooCoarseError if dt cannot resolve the Hertz pulse; returns the pulse width."""
-        p = peaks_gravity(scene.mass_kg, scene.stiffness_N_per_m1p5, scene.v0_mps, scene.gravity_mps2)
-        tau = float(p.pulse_width_s)
+        tau, _ = _hertz_pulse(scene.mass_kg, scene.stiffness_N_per_m1p5, scene.v0_mps, scene.gravity_mps2)
         dt = scene.settings.timestep_s
         if self.check_timestep and tau / dt < MIN_STEPS_PER_PULSE:
             raise TimestepTooCoarseError(
@@ -224,8 +224,8 @@ class MujocoEngine:
     def build(self, scene: DropScene, solref, solimp) -> mujoco.MjModel:
         return build_spec(scene, solref, solimp, self.margin, self.gap_m).compile()
 
-    def initial_state(self, model: mujoco.MjModel, scene: DropScene) -> np.ndarray:
-        data = mujoco.MjData(model)
+    def initial_state(self, model: mujoco.MjModel, scene: DropScene, data: mujoco.MjData | None = None) -> np.ndarray:
+        data = mujoco.MjData(model) if data is None else data
         data.qvel[2] = -self.start_velocity(scene)
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         state = np.empty(mujoco.mj_stateSize(model, spec))
@@ -248,9 +248,9 @@ class MujocoEngine:
         if tau is None:
             tau = self.check_resolution(scene)
         n = self.n_steps(scene, tau)
-        x0 = self.initial_state(models[0], scene)
         nthread = nthread or 1
         datas = [mujoco.MjData(models[0]) for _ in range(nthread)]
+        x0 = self.initial_state(models[0], scene, datas[0])  # rollout resets the data from x0
         states, sens = mj_rollout.rollout(models, datas, x0[None, :], nstep=n)
         warn = sum(int(dd.warning[mujoco.mjtWarning.mjWARN_BADQACC].number) for dd in datas)
         out = []

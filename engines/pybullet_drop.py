@@ -41,13 +41,14 @@ Pitfall found here: PyBullet's default ``contactSlop`` 1e-5 m shifts the spring
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
 from engines.base import EngineError, TimestepTooCoarseError, Trajectory
-from engines.hertz import peaks_gravity
+from engines.hertz import pulse_and_compression
 from scenes import DropScene
 
 MIN_STEPS_PER_PULSE = 20
@@ -56,6 +57,7 @@ SCHEDULE_FLOOR_M = 1e-7     # penetration floor for the scheduled K (K > 0 at to
 _STEPS_AFTER_REBOUND = 10
 
 
+@lru_cache(maxsize=1)
 def pybullet_version() -> str:
     import pybullet as p
     try:
@@ -105,8 +107,7 @@ def check_timestep(scene: DropScene, min_steps: int = MIN_STEPS_PER_PULSE) -> fl
 
     Returns the analytic pulse width (gravity during contact), s."""
     dt = float(scene.settings.timestep_s)
-    tau = float(peaks_gravity(scene.mass_kg, scene.stiffness_N_per_m1p5, scene.v0_mps,
-                              scene.gravity_mps2).pulse_width_s)
+    tau, _ = pulse_and_compression(scene.mass_kg, scene.stiffness_N_per_m1p5, scene.v0_mps, scene.gravity_mps2)
     n = tau / dt
     if n < min_steps:
         raise TimestepTooCoarseError(
