@@ -60,21 +60,50 @@ def hic(t_s: np.ndarray, a_g: np.ndarray, max_window_s: float = 0.015) -> float:
     """HIC = max over windows (t2-t1 <= max_window_s) of (t2-t1) [mean a]^2.5.
 
     a in g, t in s; the integral is the trapezoid rule on the samples; every pair of
-    samples is a candidate window (O(N * window)).
+    samples is a candidate window. Exact over all pairs, vectorised in blocks; windows
+    are searched only between the samples bounding the non-zero part of a (an optimal
+    window never starts or ends on a stretch where a = 0: dropping that stretch keeps
+    the integral I and shrinks dt, and I^2.5 / dt^1.5 grows).
     """
+    t = np.asarray(t_s, float)
+    a = np.clip(np.asarray(a_g, float), 0, None)
+    nz = np.flatnonzero(a > 0)
+    if len(nz) == 0:
+        return 0.0
+    lo, hi = max(int(nz[0]) - 1, 0), min(int(nz[-1]) + 2, len(t))
+    t, a = t[lo:hi], a[lo:hi]
+    n = len(t)
+    if n < 2:
+        return 0.0
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (a[1:] + a[:-1]) * np.diff(t))])
+    j_end = np.searchsorted(t, t + max_window_s * (1 + 1e-12), side="right")  # exclusive, per start i
+    best = 0.0
+    block = max(1, 100_000 // n)
+    for i0 in range(0, n - 1, block):
+        i = np.arange(i0, min(i0 + block, n - 1))
+        span = int(j_end[i].max()) - i0
+        j = np.minimum(i0 + np.arange(1, span + 1), n - 1)[None, :]
+        ii = i[:, None]
+        valid = (j > ii) & (j < j_end[i][:, None])
+        dt = np.where(valid, t[j] - t[ii], 1.0)
+        avg = np.clip((cum[j] - cum[ii]) / dt, 0.0, None)
+        val = np.where(valid, dt * avg ** 2.5, 0.0)
+        best = max(best, float(val.max()))
+    return best
+
+
+def _hic_loop(t_s: np.ndarray, a_g: np.ndarray, max_window_s: float = 0.015) -> float:
+    """The plain O(N * window) loop over every sample pair; kept to check :func:`hic`."""
     t = np.asarray(t_s, float)
     a = np.clip(np.asarray(a_g, float), 0, None)
     cum = np.concatenate([[0.0], np.cumsum(0.5 * (a[1:] + a[:-1]) * np.diff(t))])
     best = 0.0
-    n = len(t)
-    for i in range(n - 1):
+    for i in range(len(t) - 1):
         j_end = int(np.searchsorted(t, t[i] + max_window_s * (1 + 1e-12), side="right"))
         if j_end <= i + 1:
             continue
         dt = t[i + 1:j_end] - t[i]
-        avg = (cum[i + 1:j_end] - cum[i]) / dt
-        val = float(np.max(dt * avg ** 2.5))
-        best = max(best, val)
+        best = max(best, float(np.max(dt * ((cum[i + 1:j_end] - cum[i]) / dt) ** 2.5)))
     return best
 
 

@@ -76,3 +76,15 @@ def test_cfc1000_passes_low_and_cuts_high():
     mid = np.sin(2 * np.pi * 1000 * np.arange(0, 0.2, 1 / 100000.0))
     g = np.max(np.abs(cfc_filter(mid, 100000.0)[2000:-2000]))
     assert 20 * np.log10(g) == pytest.approx(-0.45, abs=0.3)
+
+
+@pytest.mark.parametrize("seed,window_s", [(1, 0.015), (2, 0.003), (3, 0.036)])
+def test_vectorised_hic_equals_the_pairwise_loop(seed, window_s):
+    from compare.metrics import _hic_loop
+    rng = np.random.default_rng(seed)
+    t = np.cumsum(rng.uniform(1e-5, 2e-4, 1500))
+    a = np.abs(rng.normal(0, 50, 1500))
+    a[:100] = 0.0
+    a[-200:] = 0.0
+    a[700:720] = 0.0  # a gap inside the pulse must not split the search
+    assert hic(t, a, window_s) == pytest.approx(_hic_loop(t, a, window_s), rel=1e-12)
