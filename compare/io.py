@@ -9,6 +9,29 @@ from pathlib import Path
 from typing import Any
 
 
+_RECORD: list[list[Path]] = []  # stack of open recorders (see ``recording``)
+
+
+class recording:
+    """Context manager collecting every path written atomically inside it (for manifests)."""
+
+    def __enter__(self) -> list[Path]:
+        self.paths: list[Path] = []
+        _RECORD.append(self.paths)
+        return self.paths
+
+    def __exit__(self, *exc) -> None:
+        _RECORD.remove(self.paths)
+
+
+def remove(path: Path) -> None:
+    """Delete a file if present (e.g. a stale manifest before a new run starts)."""
+    try:
+        Path(path).unlink()
+    except FileNotFoundError:
+        pass
+
+
 def _atomic(path: Path, write) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -19,6 +42,8 @@ def _atomic(path: Path, write) -> Path:
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
+        for rec in _RECORD:
+            rec.append(path)
     except BaseException:
         try:
             os.unlink(tmp)

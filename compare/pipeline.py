@@ -36,7 +36,25 @@ def summary_from_reproduction(rep: pd.DataFrame) -> pd.DataFrame:
 
 
 def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: bool = True) -> dict:
+    """Every step of run_all into ``out``; ``manifest.json`` (written last) lists this run's files.
+
+    A manifest left by an earlier run is deleted first, so a run killed part-way never
+    leaves a directory that looks complete; files of earlier runs that this run does not
+    rewrite are not in the new manifest.
+    """
     out = Path(out)
+    io.remove(out / "manifest.json")
+    io.remove(out / "engine_failures.csv")  # only written when a case fails: never keep an old one
+    with io.recording() as written:
+        status = _run(out, quick, engines, subjects, progress)
+        files = sorted({str(p.relative_to(out)) for p in written if p.is_relative_to(out)})
+    status_file = {k: v for k, v in status.items() if k != "console_summary"}
+    io.write_json(out / "manifest.json", dict(status_file, files=files))  # last: its presence means the run finished
+    status["files"] = files
+    return status
+
+
+def _run(out: Path, quick: bool, engines, subjects, progress: bool) -> dict:
     steps: list[dict] = []
     results: dict = {}
 
@@ -168,11 +186,8 @@ def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: b
         io.write_text(out / "report.md", md)
         io.write_text(out / "report.html", html_report.markdown_to_html(md, out))
     step("report", write_report)
-    status = {"steps": steps, "quick": quick, "engines": engine_list,
-              "failed_cases": len(eng_failures), "complete": True}
-    io.write_json(out / "manifest.json", status)  # last: its presence means the run finished
-    status["console_summary"] = console
-    return status
+    return {"steps": steps, "quick": quick, "engines": engine_list, "subjects": subjects,
+            "failed_cases": len(eng_failures), "complete": True, "console_summary": console}
 
 
 # (tables, section title, figures): one report section per study of the paper

@@ -1,0 +1,304 @@
+"""Benchmark: what the suite costs on this machine, measured in one run.
+
+    python compare/bench.py [--out results/bench] [--smoke] [--skip-run-all] [--with-tests]
+
+Writes ``bench.json`` (every number, with the machine and package versions) and
+``bench.md`` (the tables), atomically, and prints the tables. Measures:
+
+- ``run_all``: wall time of ``compare/run_all.py`` full and ``--quick`` (fresh
+  subprocesses, so imports are counted, as a user sees them);
+- ``per_drop``: one drop through the suite's engine (``engine.simulate(scene)``: model
+  build, timestep guard, stepping, trajectory record) against a bare loop of the
+  engine's own API doing the same drop (build the same model, step, read z and force);
+  ratio of medians over repeated, interleaved runs;
+- ``calibration``: rollouts (MuJoCo parameter sets simulated) or simulations (PyBullet)
+  and wall time per calibration;
+- ``hertz_vs_euler``: the exact Hertz reference per case (Eq. 1 closed form and the
+  with-gravity solution) against explicit Euler at dt = 1e-6 s as the paper did (Methods:
+  "Euler's method ... time step of 0.000001 s"), cost ratio and Euler's error;
+- ``sweep``: 10 / 100 / 1000 drops of a population (compare/sweep.py) on 1 and 2 worker
+  processes, with the CPU time / wall ratio (cores actually used).
+
+Timings are medians on a possibly noisy machine: they are reported, never asserted.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from compare import io  # noqa: E402
+from compare.report import md_table  # noqa: E402
+from scenes import G_MPS2, EngineSettings, registry  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+TARGETS = {"run_all_full_s": 60.0, "run_all_quick_s": 15.0, "per_drop_ratio_mujoco": 1.15,
+           "per_drop_ratio_pybullet": 1.3, "test_suite_s": 180.0}
+PER_DROP_SCENES = ("aprica_steel_base", "neonate_aluminium_30cm", "P14M_aluminium_200cm")
+EULER_DT_S = 1e-6
+
+
+def _median_time(fn, repeats: int) -> float:
+    fn()  # warm-up (imports, caches)
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts))
+
+
+# --- run_all ---------------------------------------------------------------------------------
+def bench_run_all(quick_only: bool = False) -> list[dict]:
+    rows = []
+    for label, extra in (("quick", ["--quick"]), ("full", [])):
+        if quick_only and label == "full":
+            continue
+        with tempfile.TemporaryDirectory() as d:
+            t0 = time.perf_counter()
+            r = subprocess.run([sys.executable, str(ROOT / "compare" / "run_all.py"), "--out", d, "--no-progress", *extra],
+                               capture_output=True, text=True, cwd=ROOT)
+            wall = time.perf_counter() - t0
+        target = TARGETS[f"run_all_{label}_s"]
+        rows.append({"run": label, "wall_s": round(wall, 2), "exit_code": r.returncode, "target_s": target,
+                     "within_target": bool(wall <= target and r.returncode == 0)})
+    return rows
+
+
+# --- per drop: suite vs bare loop ---------------------------------------------------------------
+def _mujoco_pair(scene):
+    import mujoco
+    from engines.mujoco_drop import MujocoEngine, build_spec, default_params
+    solref, solimp = default_params(scene)
+    eng = MujocoEngine(solref=solref, solimp=solimp)
+    n = eng.n_steps(scene, eng.check_resolution(scene))
+    v_start = eng.start_velocity(scene)
+
+    def bare():
+        m = build_spec(scene, solref, solimp).compile()
+        d = mujoco.MjData(m)
+        d.qvel[2] = -v_start
+        z, f = np.empty(n), np.empty(n)
+        for i in range(n):
+            mujoco.mj_step(m, d)
+            z[i], f[i] = d.qpos[2], d.sensordata[0]
+        return z, f
+    return (lambda: eng.simulate(scene)), bare, n, None
+
+
+def _pybullet_pair(scene):
+    import pybullet as p
+    from calibration.pybullet_fit import closed_form_guess
+    from engines.pybullet_drop import PLANE_STIFFNESS, PybulletEngine
+    K = closed_form_guess("curve_lsq", scene)
+    eng = PybulletEngine(contact_stiffness=K)
+    n = len(eng.simulate(scene).t_s)  # the suite stops 10 steps after the rebound; the bare loop runs as many
+    cid = p.connect(p.DIRECT)
+    R, m = scene.head.radius_m, scene.mass_kg
+
+    def bare():
+        p.resetSimulation(physicsClientId=cid)
+        p.setGravity(0, 0, -scene.gravity_mps2, physicsClientId=cid)
+        p.setPhysicsEngineParameter(fixedTimeStep=scene.settings.timestep_s, numSubSteps=0, contactSlop=0.0,
+                                    physicsClientId=cid)
+        plane = p.createMultiBody(0, p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid), physicsClientId=cid)
+        p.changeDynamics(plane, -1, contactStiffness=PLANE_STIFFNESS, contactDamping=0.0, physicsClientId=cid)
+        head = p.createMultiBody(m, p.createCollisionShape(p.GEOM_SPHERE, radius=R, physicsClientId=cid),
+                                 basePosition=[0, 0, R], physicsClientId=cid)
+        p.changeDynamics(head, -1, contactStiffness=K, contactDamping=0.0, linearDamping=0.0, angularDamping=0.0,
+                         physicsClientId=cid)
+        p.resetBaseVelocity(head, [0, 0, -scene.v0_mps], [0, 0, 0], physicsClientId=cid)
+        z, vz = np.empty(n), np.empty(n)
+        for i in range(n):
+            p.stepSimulation(physicsClientId=cid)
+            z[i] = p.getBasePositionAndOrientation(head, physicsClientId=cid)[0][2]
+            vz[i] = p.getBaseVelocity(head, physicsClientId=cid)[0][2]
+        return z, vz
+    return (lambda: eng.simulate(scene)), bare, n, lambda: (eng.close(), p.disconnect(cid))
+
+
+def bench_per_drop(repeats: int = 15) -> list[dict]:
+    rows = []
+    for engine, pair in (("mujoco", _mujoco_pair), ("pybullet", _pybullet_pair)):
+        for name in PER_DROP_SCENES:
+            scene = registry.scenario(name).with_settings(timestep_s=1e-4)
+            suite, bare, n, close = pair(scene)
+            ts_suite, ts_bare = [], []
+            suite(), bare()
+            for _ in range(repeats):  # interleaved, so drifts of the machine hit both alike
+                t0 = time.perf_counter(); suite(); ts_suite.append(time.perf_counter() - t0)
+                t0 = time.perf_counter(); bare(); ts_bare.append(time.perf_counter() - t0)
+            if close:
+                close()
+            s, b = float(np.median(ts_suite)), float(np.median(ts_bare))
+            target = TARGETS[f"per_drop_ratio_{engine}"]
+            rows.append({"engine": engine, "scene": name, "steps": n, "suite_ms": round(s * 1e3, 3),
+                         "bare_loop_ms": round(b * 1e3, 3), "ratio": round(s / b, 3), "target_ratio": target,
+                         "within_target": bool(s / b <= target)})
+    return rows
+
+
+def _worst(achieved: list[dict]) -> float:
+    """Largest |error| in % over the heights and the peak/pulse/compression metrics."""
+    return max(abs(v) for r in achieved for q, v in r.items() if q.endswith("_err_pct"))
+
+
+# --- calibration ----------------------------------------------------------------------------------
+def bench_calibration() -> list[dict]:
+    from calibration import mujoco_fit, pybullet_fit
+    rows = []
+    st = EngineSettings(timestep_s=1e-4)
+    for subj, surf, heights in (("aprica", "steel", (0.376,)), ("neonate", "aluminium", (0.30,)),
+                                ("P14M", "aluminium", (0.15, 0.30, 2.0))):
+        scene = registry.drop(subj, surf, heights[0], settings=st)
+        t0 = time.perf_counter()
+        cal = mujoco_fit.calibrate(scene, heights_m=heights)
+        rows.append({"engine": "mujoco", "subject": subj, "heights_m": str(list(heights)), "mode": cal.mode,
+                     "evaluations": int(cal.rollouts), "unit": "rollouts", "wall_s": round(time.perf_counter() - t0, 3),
+                     "worst_err_pct": round(_worst(cal.achieved), 3)})
+    for subj, heights in (("neonate", (0.30,)), ("P14M", (0.15, 0.30, 2.0))):
+        t0 = time.perf_counter()
+        cal = pybullet_fit.calibrate(subj, heights_m=heights, timestep_s=1e-4)
+        rows.append({"engine": "pybullet", "subject": subj, "heights_m": str(list(heights)), "mode": cal.mode,
+                     "evaluations": int(cal.simulations), "unit": "simulations",
+                     "wall_s": round(time.perf_counter() - t0, 3), "worst_err_pct": round(_worst(cal.achieved), 3)})
+    return rows
+
+
+# --- Hertz reference vs explicit Euler ---------------------------------------------------------------
+def euler_eq1(m: float, k: float, v0: float, dt: float = EULER_DT_S) -> dict:
+    """Explicit Euler of Eq. 1 (m x'' = -k x^1.5, x(0) = 0, x'(0) = v0), the paper's method.
+
+    A plain loop, as a spreadsheet row per step: a_n = k x_n^1.5 / m, x += v dt, v -= a dt.
+    Returns peak acceleration (g), pulse width (s), max compression (m), steps.
+    """
+    x, v, t, a_max, x_max, n = 0.0, v0, 0.0, 0.0, 0.0, 0
+    km = k / m
+    while True:
+        a = km * x ** 1.5 if x > 0 else 0.0
+        x_new = x + v * dt
+        v -= a * dt
+        t += dt
+        n += 1
+        a_max, x_max = max(a_max, a), max(x_max, x_new)
+        if x_new <= 0.0 and n > 1:
+            t_end = t - dt * x_new / (x_new - x)  # interpolated x = 0 crossing
+            return {"peak_accel_g": a_max / G_MPS2,
+                    "pulse_width_s": t_end, "max_compression_m": x_max, "steps": n}
+        x = x_new
+
+
+def bench_hertz_vs_euler(repeats: int = 5) -> list[dict]:
+    from engines.hertz import HertzEngine, peaks
+    rows = []
+    for name in ("aprica_steel_base", "neonate_aluminium_30cm", "P14M_aluminium_200cm"):
+        s = registry.scenario(name)
+        m, k, v0 = s.mass_kg, s.stiffness_N_per_m1p5, s.v0_mps
+        exact = peaks(m, k, v0)
+        t_peaks = _median_time(lambda: peaks(m, k, v0), 50)
+        t_traj = _median_time(lambda: HertzEngine(contact_gravity=False).simulate(s), repeats)
+        t_grav = _median_time(lambda: HertzEngine(contact_gravity=True).simulate(s), repeats)
+        t0 = time.perf_counter()
+        e = euler_eq1(m, k, v0)
+        t_euler = time.perf_counter() - t0
+        rows.append({
+            "scene": name, "exact_peaks_ms": round(t_peaks * 1e3, 4), "exact_trajectory_ms": round(t_traj * 1e3, 3),
+            "exact_with_gravity_trajectory_ms": round(t_grav * 1e3, 3), "euler_1e-6_ms": round(t_euler * 1e3, 2),
+            "euler_steps": e["steps"], "euler_over_exact_peaks": round(t_euler / t_peaks, 1),
+            "euler_over_exact_trajectory": round(t_euler / t_traj, 2),
+            "euler_peak_err_pct": (e["peak_accel_g"] / float(exact.peak_accel_mps2 / G_MPS2) - 1) * 100,
+            "euler_pulse_err_pct": (e["pulse_width_s"] / float(exact.pulse_width_s) - 1) * 100,
+            "euler_compression_err_pct": (e["max_compression_m"] / float(exact.max_compression_m) - 1) * 100,
+        })
+    return rows
+
+
+# --- sweeps ------------------------------------------------------------------------------------------
+def bench_sweep(sizes=(10, 100, 1000), engines=("hertz", "mujoco")) -> list[dict]:
+    from compare.sweep import timed_sweep
+    rows = []
+    for engine in engines:
+        for n in sizes:
+            one = timed_sweep(n, engine, 1)
+            two = timed_sweep(n, engine, 2)
+            for r in (one, two):
+                rows.append({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()} |
+                            {"speedup_vs_1_worker": round(one["wall_s"] / r["wall_s"], 3)})
+    return rows
+
+
+def bench_tests() -> list[dict]:
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"], capture_output=True, text=True,
+                       cwd=ROOT, env={**os.environ, "MPLBACKEND": "Agg"})
+    wall = time.perf_counter() - t0
+    last = (r.stdout.strip().splitlines() or [""])[-1]
+    return [{"command": "pytest -q", "wall_s": round(wall, 1), "exit_code": r.returncode, "result": last,
+             "target_s": TARGETS["test_suite_s"], "within_target": bool(wall <= TARGETS["test_suite_s"] and r.returncode == 0)}]
+
+
+def machine() -> dict:
+    import mujoco
+    from engines.pybullet_drop import pybullet_version
+    import scipy
+    return {"python": platform.python_version(), "platform": platform.platform(), "cpu_count": os.cpu_count(),
+            "mujoco": mujoco.__version__, "pybullet": pybullet_version(), "numpy": np.__version__,
+            "scipy": scipy.__version__, "pandas": pd.__version__}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Benchmark the suite on this machine (writes bench.json, bench.md).")
+    ap.add_argument("--out", type=Path, default=ROOT / "results" / "bench")
+    ap.add_argument("--smoke", action="store_true", help="tiny sizes, quick run_all only: checks the benchmark runs")
+    ap.add_argument("--skip-run-all", action="store_true")
+    ap.add_argument("--with-tests", action="store_true", help="also time the test suite (pytest -q)")
+    a = ap.parse_args(argv)
+    try:
+        io.check_writable(a.out)
+    except OSError as e:
+        print(f"bench: error: {e}", file=sys.stderr)
+        return 2
+    sections = {}
+    t_all = time.perf_counter()
+    plan = [("per_drop", lambda: bench_per_drop(3 if a.smoke else 15)),
+            ("calibration", bench_calibration),
+            ("hertz_vs_euler", lambda: bench_hertz_vs_euler(2 if a.smoke else 5)),
+            ("sweep", lambda: bench_sweep((2, 6) if a.smoke else (10, 100, 1000)))]
+    if not a.skip_run_all:
+        plan.insert(0, ("run_all", lambda: bench_run_all(quick_only=a.smoke)))
+    if a.with_tests:
+        plan.append(("tests", bench_tests))
+    failed = []
+    for name, fn in plan:
+        print(f"[bench] {name} ...", file=sys.stderr, flush=True)
+        try:
+            sections[name] = fn()
+        except Exception as e:  # one failing section never loses the others
+            sections[name] = [{"error": f"{type(e).__name__}: {e}"}]
+            failed.append(name)
+    doc = {"machine": machine(), "targets": TARGETS, "smoke": a.smoke, "sections": sections,
+           "bench_wall_s": round(time.perf_counter() - t_all, 1), "failed_sections": failed}
+    md = ["# hertz-head-drop benchmark", "", f"Machine: {doc['machine']}", ""]
+    for name, rows in sections.items():
+        md += [f"## {name}", "", md_table(pd.DataFrame(rows), ".4g"), ""]
+    io.write_json(a.out / "bench.json", doc)
+    io.write_text(a.out / "bench.md", "\n".join(md) + "\n")
+    print("\n".join(md))
+    print(f"bench: {doc['bench_wall_s']} s; wrote {a.out / 'bench.json'}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
