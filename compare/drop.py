@@ -50,6 +50,8 @@ def main(argv=None) -> int:
     ap.add_argument("--height", type=float, default=0.30, help="drop height, m")
     ap.add_argument("--timestep", type=float, default=1e-4, help="engine timestep, s")
     ap.add_argument("--no-contact-gravity", action="store_true", help="paper Eq. 1: no gravity during contact")
+    ap.add_argument("--params", type=Path, default=None,
+                    help="an exported parameter JSON (calibration/export.py): simulate with it instead of tuning")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
     try:
@@ -57,12 +59,22 @@ def main(argv=None) -> int:
         gravity = not a.no_contact_gravity
         ref = HertzEngine(contact_gravity=gravity).simulate(scene)
         if a.engine == "hertz":
+            if a.params is not None:
+                raise SceneError("--params needs --engine mujoco or pybullet (the file's engine)")
             tr, params = ref, {}
         else:
             if not gravity:
                 raise SceneError(f"--no-contact-gravity applies to the hertz engine only; {a.engine} always has gravity")
-            from compare.engine_runs import _tuner
-            engine, params = _tuner(a.engine)([scene], a.timestep)
+            if a.params is not None and a.engine == "pybullet_scheduled":
+                raise SceneError("--params holds fixed contact parameters; use --engine pybullet "
+                                 "(scheduled mode recomputes contactStiffness every step and has none)")
+            if a.params is not None:
+                from calibration import params_file
+                doc = params_file.load(a.params, engine=a.engine)
+                engine, params = params_file.engine_for(doc, scene)
+            else:
+                from compare.engine_runs import _tuner
+                engine, params = _tuner(a.engine)([scene], a.timestep)
             tr = engine.simulate(scene)
         out = {"engine": a.engine, "scene": scene.name, "subject": a.subject or "custom", "surface": scene.surface.name,
                "height_m": scene.drop_height_m, "contact_velocity_mps": scene.v0_mps, "mass_kg": scene.mass_kg,
