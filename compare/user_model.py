@@ -1,0 +1,660 @@
+"""Check a user's own model: isolate its head, drop-test it, grade it against the infant law.
+
+Protocol (as dummy heads are certified: the head removed and dropped on its own):
+
+* the named body (``--body``: all its collision geoms, the body's own mass and inertia)
+  or geom (``--geom``: that geom alone, with the mass MuJoCo gives it from its density or
+  ``mass``) becomes a free rigid body with that mass, inertia and collision geometry, in
+  the orientation it has in the model's reference pose (MuJoCo ``qpos0``; PyBullet as
+  loaded), dropped without rotation onto a plane from each height;
+* MuJoCo: a fresh ``MjSpec`` with a plane (MuJoCo default contact, priority 0) and a free
+  body holding copies of the head geoms with their own solref/solimp/condim/priority/
+  friction/margin, the model's own solver options; start 1 mm above the plane at
+  ``sqrt(v0^2 - 2 g gap)``; the normal force is the sum of ``mj_contactForce`` over the
+  head-plane contacts, paired with the state it was computed from (as in
+  ``engines.mujoco_drop``);
+* PyBullet (URDF): the link's collision shapes (``getCollisionShapeData``) and dynamics
+  (``getDynamicsInfo``: mass, local inertia, contactStiffness/Damping) become a new
+  multibody on a rigid plane; start at touchdown with ``vz = -v0``; acceleration from
+  the base velocity per step (as in ``engines.pybullet_drop``).
+
+Compression ``x`` is the vertical displacement of the body below its touchdown height
+(the lowest point level with the plane); the maximum tilt during the drop is recorded.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from compare.head_geometry import Shape, lowest_point, quat_to_mat
+from engines.base import EngineError, Trajectory
+
+GAP_M = 1e-3
+MIN_STEPS_PER_PULSE = 20
+_STEPS_AFTER_REBOUND = 10
+
+
+class CheckError(ValueError):
+    """Bad input for the model check (one line, names the value and the fix)."""
+
+
+def _one_line(e: BaseException | str) -> str:
+    return " ".join(str(e).split())
+
+
+@dataclass
+class IsolatedHead:
+    """The head taken out of the user's model."""
+
+    engine: str
+    model_path: Path
+    selector: str                 # "body" or "geom"
+    name: str
+    mass_kg: float
+    mass_source: str
+    inertia_diag: np.ndarray      # principal moments, kg m^2, about the COM
+    ipos: np.ndarray              # COM in the body frame
+    iquat: np.ndarray             # principal axes in the body frame (w x y z)
+    shapes: list[Shape]
+    drop_rot: np.ndarray          # body world rotation in the reference pose
+    contact: dict[str, Any]       # the head's own contact parameters (engine names)
+    options: dict[str, Any] = field(default_factory=dict)
+    records: list[dict] = field(default_factory=list)   # engine geom records
+    notes: list[str] = field(default_factory=list)
+
+    def geometry(self) -> dict:
+        return lowest_point(self.shapes, self.drop_rot)
+
+
+# ---------------------------------------------------------------------------------------
+# MuJoCo
+# ---------------------------------------------------------------------------------------
+def _mj():
+    import mujoco
+    return mujoco
+
+
+def load_mujoco_spec(path: Path):
+    """Parse and compile a model file with MuJoCo; one-line CheckError on failure."""
+    mujoco = _mj()
+    path = Path(path)
+    if not path.is_file():
+        raise CheckError(f"check_model: no such model file {str(path)!r}; give the path to an MJCF (.xml) or URDF file")
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except Exception as e:
+        raise CheckError(f"check_model: MuJoCo could not parse {path.name}: {_one_line(e)}") from None
+    try:
+        model = spec.compile()
+    except Exception as e:
+        raise CheckError(f"check_model: {path.name} failed to compile in MuJoCo: {_one_line(e)}") from None
+    return spec, model
+
+
+_MJ_KIND = {"sphere": "sphere", "capsule": "capsule", "cylinder": "cylinder", "ellipsoid": "ellipsoid",
+            "box": "box", "mesh": "mesh"}
+
+
+def _mj_geom_record(model, gid: int) -> dict:
+    mujoco = _mj()
+    t = mujoco.mjtGeom(int(model.geom_type[gid])).name.replace("mjGEOM_", "").lower()
+    nm = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, gid)
+    rec = {"id": gid, "name": nm or f"geom{gid}", "named": bool(nm),
+           "type": t, "size": model.geom_size[gid].tolist(), "pos": model.geom_pos[gid].tolist(),
+           "quat": model.geom_quat[gid].tolist(), "friction": model.geom_friction[gid].tolist(),
+           "solref": model.geom_solref[gid].tolist(), "solimp": model.geom_solimp[gid].tolist(),
+           "solmix": float(model.geom_solmix[gid]), "condim": int(model.geom_condim[gid]),
+           "priority": int(model.geom_priority[gid]), "margin": float(model.geom_margin[gid]),
+           "gap": float(model.geom_gap[gid]), "contype": int(model.geom_contype[gid]),
+           "conaffinity": int(model.geom_conaffinity[gid])}
+    if t == "mesh":
+        mid = int(model.geom_dataid[gid])
+        va, nv = int(model.mesh_vertadr[mid]), int(model.mesh_vertnum[mid])
+        fa, nf = int(model.mesh_faceadr[mid]), int(model.mesh_facenum[mid])
+        rec["vertices"] = model.mesh_vert[va:va + nv].copy()
+        rec["faces"] = model.mesh_face[fa:fa + nf].copy()
+    return rec
+
+
+def _shape_from_mj(rec: dict) -> Shape:
+    t, sz = rec["type"], rec["size"]
+    if t not in _MJ_KIND:
+        raise CheckError(f"check_model: geom {rec['name']!r} is a {t}; heads must be sphere, capsule, cylinder, "
+                         "ellipsoid, box or mesh geoms")
+    kw: dict[str, Any] = {}
+    if t == "sphere":
+        kw["radius_m"] = sz[0]
+    elif t in ("capsule", "cylinder"):
+        kw.update(radius_m=sz[0], half_length_m=sz[1])
+    elif t == "ellipsoid":
+        kw["semi_axes_m"] = tuple(sz)
+    elif t == "box":
+        kw["half_extents_m"] = tuple(sz)
+    elif t == "mesh":
+        kw["vertices_m"] = rec["vertices"]
+    return Shape(kind=t, pos_m=np.asarray(rec["pos"]), rot=quat_to_mat(rec["quat"]), name=rec["name"], **kw)
+
+
+def _names(model, objtype) -> list[str]:
+    mujoco = _mj()
+    n = {mujoco.mjtObj.mjOBJ_BODY: model.nbody, mujoco.mjtObj.mjOBJ_GEOM: model.ngeom}[objtype]
+    return [mujoco.mj_id2name(model, objtype, i) or "" for i in range(n)]
+
+
+def _list(names: list[str], limit: int = 40) -> str:
+    names = [n for n in names if n]
+    s = ", ".join(names[:limit])
+    return s + (f", ... ({len(names)} in all)" if len(names) > limit else "") if names else "(none named)"
+
+
+def _mj_options(model) -> dict:
+    mujoco = _mj()
+    o = model.opt
+    return {"timestep": float(o.timestep), "integrator": mujoco.mjtIntegrator(int(o.integrator)).name,
+            "solver": mujoco.mjtSolver(int(o.solver)).name, "cone": mujoco.mjtCone(int(o.cone)).name,
+            "iterations": int(o.iterations), "tolerance": float(o.tolerance), "impratio": float(o.impratio),
+            "noslip_iterations": int(o.noslip_iterations)}
+
+
+def isolate_mujoco(path, body: str | None = None, geom: str | None = None, mass_kg: float | None = None) -> IsolatedHead:
+    """Find the head (body or geom) in an MJCF/URDF loaded by MuJoCo and isolate it."""
+    mujoco = _mj()
+    path = Path(path)
+    spec, model = load_mujoco_spec(path)
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    if (body is None) == (geom is None):
+        raise CheckError("check_model: give exactly one of --body NAME or --geom NAME")
+    if body is not None:
+        bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+        if bid <= 0:
+            raise CheckError(f"check_model: no body {body!r} in {path.name}; bodies: "
+                             f"{_list(_names(model, mujoco.mjtObj.mjOBJ_BODY)[1:])}")
+        gids = [g for g in range(model.ngeom) if int(model.geom_bodyid[g]) == bid]
+        coll = [g for g in gids if model.geom_contype[g] or model.geom_conaffinity[g]]
+        if not coll:
+            raise CheckError(f"check_model: body {body!r} in {path.name} has no collision geometry ({len(gids)} geoms, "
+                             "none with contype/conaffinity != 0); name the body or geom that collides")
+        name, selector = body, "body"
+    else:
+        gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, geom)
+        if gid < 0:
+            raise CheckError(f"check_model: no geom {geom!r} in {path.name}; geoms: "
+                             f"{_list(_names(model, mujoco.mjtObj.mjOBJ_GEOM))}")
+        if not (model.geom_contype[gid] or model.geom_conaffinity[gid]):
+            raise CheckError(f"check_model: geom {geom!r} in {path.name} has no collision geometry "
+                             "(contype = conaffinity = 0); name a colliding geom")
+        bid = int(model.geom_bodyid[gid])
+        coll, name, selector = [gid], geom, "geom"
+    records = [_mj_geom_record(model, g) for g in coll]
+    shapes = [_shape_from_mj(r) for r in records]
+    drop_rot = quat_to_mat(data.xquat[bid])
+    notes: list[str] = []
+    if selector == "body":
+        m0 = float(model.body_mass[bid])
+        inertia, ipos, iquat = model.body_inertia[bid].copy(), model.body_ipos[bid].copy(), model.body_iquat[bid].copy()
+        src = f"body_mass of body {body!r} (its own mass, children excluded)"
+    else:
+        m0, inertia, ipos, iquat = _geom_own_inertia(spec, records[0], geom)
+        src = f"geom {geom!r} alone (MuJoCo's mass from its density/mass attribute)"
+    if mass_kg is not None:
+        if not (mass_kg > 0 and math.isfinite(mass_kg)):
+            raise CheckError(f"check_model: --mass {mass_kg!r} must be a finite number > 0 (kg)")
+        if m0 > 1e-12:
+            inertia = inertia * (mass_kg / m0)
+        else:
+            m_geo, inertia, ipos, iquat = _geom_own_inertia(spec, records[0], None, density=1000.0, shapes=records)
+            inertia = inertia * mass_kg / m_geo
+        notes.append(f"mass {mass_kg:g} kg from --mass (model gives {m0:.6g} kg); inertia scaled to it")
+        m0, src = float(mass_kg), "--mass"
+    if not m0 > 1e-9:
+        raise CheckError(f"check_model: the {selector} {name!r} has no mass of its own in {path.name}; give --mass KG")
+    contact = {k: records[0][k] for k in ("solref", "solimp", "condim", "priority", "margin", "friction")}
+    return IsolatedHead("mujoco", path, selector, name, float(m0), src, np.asarray(inertia, float), np.asarray(ipos, float),
+                        np.asarray(iquat, float), shapes, drop_rot, contact, _mj_options(model), records, notes)
+
+
+def _add_geom_copy(body, rec: dict, spec, with_mass: bool = False, density: float | None = None):
+    mujoco = _mj()
+    g = body.add_geom()
+    g.name = rec["name"]
+    g.type = getattr(mujoco.mjtGeom, f"mjGEOM_{rec['type'].upper()}")
+    g.size = list(rec["size"])
+    g.pos = list(rec["pos"])
+    g.quat = list(rec["quat"])
+    if rec["type"] == "mesh":
+        mname = f"mesh_{rec['name']}"
+        if spec.mesh(mname) is None:
+            spec.add_mesh(name=mname, uservert=np.asarray(rec["vertices"]).ravel().tolist(),
+                          userface=np.asarray(rec["faces"]).ravel().tolist())
+        g.meshname = mname
+    for k in ("friction", "solref", "solimp"):
+        setattr(g, k, list(rec[k]))
+    for k in ("solmix", "condim", "priority", "margin", "gap", "contype", "conaffinity"):
+        setattr(g, k, rec[k])
+    if density is not None:
+        g.density = density
+    elif with_mass:
+        if rec.get("mass") is not None and math.isfinite(rec["mass"]):
+            g.mass = rec["mass"]
+        elif rec.get("density") is not None:
+            g.density = rec["density"]
+    return g
+
+
+def _geom_own_inertia(spec, rec: dict, geom_name: str | None, density: float | None = None, shapes=None):
+    """Mass, principal inertia, COM and axes of a geom (or geoms) alone, by compiling a tiny spec."""
+    mujoco = _mj()
+    rec = dict(rec)
+    if geom_name is not None:
+        sg = spec.geom(geom_name)
+        rec["mass"] = float(sg.mass) if sg is not None else math.nan
+        rec["density"] = float(sg.density) if sg is not None else 1000.0
+    tiny = mujoco.MjSpec()
+    b = tiny.worldbody.add_body(name="head")
+    b.add_freejoint()
+    for r in (shapes or [rec]):
+        rr = dict(r, **({"mass": rec.get("mass"), "density": rec.get("density")} if shapes is None else {}))
+        _add_geom_copy(b, rr, tiny, with_mass=True, density=density)
+    try:
+        m = tiny.compile()
+    except Exception as e:
+        raise CheckError(f"check_model: could not compute the head's own mass: {_one_line(e)}") from None
+    return float(m.body_mass[1]), m.body_inertia[1].copy(), m.body_ipos[1].copy(), m.body_iquat[1].copy()
+
+
+def _mat_to_quat(R: np.ndarray) -> np.ndarray:
+    mujoco = _mj()
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.asarray(R, float).ravel())
+    return q
+
+
+def build_mujoco_drop(head: IsolatedHead, timestep_s: float, gravity_mps2: float, gap_m: float = GAP_M):
+    """The isolated-head drop as a compiled model; returns (model, z_touch of the body origin)."""
+    mujoco = _mj()
+    spec = mujoco.MjSpec()
+    spec.modelname = f"check_{head.name}"
+    o = head.options
+    spec.option.timestep = float(timestep_s)
+    spec.option.gravity = [0.0, 0.0, -gravity_mps2]
+    spec.option.integrator = getattr(mujoco.mjtIntegrator, o.get("integrator", "mjINT_IMPLICITFAST"))
+    spec.option.solver = getattr(mujoco.mjtSolver, o.get("solver", "mjSOL_NEWTON"))
+    spec.option.cone = getattr(mujoco.mjtCone, o.get("cone", "mjCONE_ELLIPTIC"))
+    for k in ("iterations", "tolerance", "impratio", "noslip_iterations"):
+        if k in o:
+            setattr(spec.option, k, o[k])
+    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[5, 5, 0.1])
+    z_touch = -head.geometry()["z_lowest_m"]
+    body = spec.worldbody.add_body(name="head", pos=[0, 0, z_touch + gap_m], quat=_mat_to_quat(head.drop_rot).tolist())
+    body.add_freejoint(name="free")
+    body.explicitinertial = True
+    body.mass = head.mass_kg
+    body.ipos = head.ipos.tolist()
+    body.iquat = head.iquat.tolist()
+    body.inertia = np.maximum(head.inertia_diag, 1e-12).tolist()
+    for rec in head.records:
+        _add_geom_copy(body, rec, spec)
+    try:
+        return spec.compile(), z_touch
+    except Exception as e:
+        raise CheckError(f"check_model: the isolated head does not compile in MuJoCo: {_one_line(e)}") from None
+
+
+def _tilt_deg(q_wxyz, q0_wxyz) -> float:
+    # angle between two orientations
+    d = abs(float(np.dot(np.asarray(q_wxyz) / np.linalg.norm(q_wxyz), np.asarray(q0_wxyz) / np.linalg.norm(q0_wxyz))))
+    return math.degrees(2 * math.acos(min(1.0, d)))
+
+
+def simulate_mujoco(head: IsolatedHead, height_m: float, timestep_s: float, gravity_mps2: float,
+                    duration_s: float, gap_m: float = GAP_M, scene_name: str = "") -> Trajectory:
+    mujoco = _mj()
+    model, z_touch = build_mujoco_drop(head, timestep_s, gravity_mps2, gap_m)
+    data = mujoco.MjData(model)
+    v0 = math.sqrt(2 * gravity_mps2 * height_m)
+    v2 = v0 * v0 - 2 * gravity_mps2 * gap_m
+    if v2 <= 0:
+        raise CheckError(f"check_model: drop height {height_m} m is below the start gap {gap_m} m")
+    data.qvel[2] = -math.sqrt(v2)
+    mujoco.mj_forward(model, data)
+    q0 = data.qpos[3:7].copy()
+    head_geoms = set(range(1, model.ngeom))
+    t_gap = (math.sqrt(v2 + 2 * gravity_mps2 * gap_m) - math.sqrt(v2)) / gravity_mps2
+    n_max = int(math.ceil((t_gap + duration_s) / timestep_s)) + 1
+    t, z, vz, F, tilt = (np.empty(n_max) for _ in range(5))
+    f6 = np.zeros(6)
+    n_used, left_at = n_max, None
+    for i in range(n_max):
+        t[i], z[i], vz[i] = data.time, data.qpos[2], data.qvel[2]
+        tilt[i] = _tilt_deg(data.qpos[3:7], q0)
+        mujoco.mj_step(model, data)
+        f = 0.0
+        for c in range(data.ncon):
+            con = data.contact[c]
+            if (con.geom1 == 0 and con.geom2 in head_geoms) or (con.geom2 == 0 and con.geom1 in head_geoms):
+                mujoco.mj_contactForce(model, data, c, f6)
+                f += abs(f6[0]) * abs(con.frame[2])
+        F[i] = f
+        if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+            raise EngineError(f"mujoco: the drop of {head.name!r} from {height_m} m went non-finite at t={data.time:.4g} s")
+        pen = z_touch - z[i]
+        if left_at is None and i > 0 and pen < 0 and vz[i] > 0 and F[:i + 1].max() > 0:
+            left_at = i
+        if left_at is not None and i >= left_at + _STEPS_AFTER_REBOUND:
+            n_used = i + 1
+            break
+    t, z, vz, F, tilt = t[:n_used], z[:n_used], vz[:n_used], F[:n_used], tilt[:n_used]
+    x = z_touch - z
+    inside = x > 0
+    if not inside.any():
+        raise EngineError(f"mujoco: the head {head.name!r} never reached the plane")
+    i1 = int(np.argmax(inside))
+    t_c = t[i1 - 1] + (t[i1] - t[i1 - 1]) * (0 - x[i1 - 1]) / (x[i1] - x[i1 - 1]) if i1 > 0 else t[0]
+    info = {"engine": "mujoco", "mujoco_version": mujoco.__version__, "timestep_s": timestep_s, "gap_m": gap_m,
+            "v0_mps": v0, "z_touch_m": z_touch, "max_tilt_deg": float(tilt.max()), "rebounded": left_at is not None,
+            "options": dict(head.options), "head_contact": dict(head.contact),
+            "force": "sum of mj_contactForce normal over head-plane contacts (vertical component)"}
+    return Trajectory(t_s=t - t_c, x_m=x, v_mps=-vz, a_mps2=F / head.mass_kg, force_N=F, mass_kg=head.mass_kg,
+                      engine="mujoco", scene=scene_name or f"{head.name}_{height_m:g}m", contact_gravity=True, info=info)
+
+
+def apply_mujoco(head: IsolatedHead, params: dict, out_path: Path) -> dict:
+    """Patch the exported MuJoCo contact (solref rescaled S' = S m/m', solimp, condim) into the
+    head geoms of the user's model, priority above every other geom, margin/gap 0; write it."""
+    mujoco = _mj()
+    spec, model = load_mujoco_spec(head.model_path)
+    S, D = (float(v) for v in params["solref"])
+    m_cal = float(params.get("mass_scaling", {}).get("holds_for_mass_kg", params.get("mass_kg")))
+    f = m_cal / head.mass_kg
+    solref = [S * f, D * f] if S < 0 else [S, D]
+    solimp = [float(v) for v in params["solimp"]]
+    condim = int(params.get("parameters", {}).get("condim", 1))
+    priority = int(max(model.geom_priority.max(initial=0), 0)) + 1
+    names = [r["name"] for r in head.records]
+    for rec in head.records:
+        # unnamed geom: the n-th geom of the spec (the compiler keeps the spec's order)
+        g = spec.geom(rec["name"]) if rec["named"] else spec.geoms[rec["id"]]
+        g.solref, g.solimp, g.condim, g.priority, g.margin, g.gap = solref, solimp, condim, priority, 0.0, 0.0
+    base = head.model_path.resolve().parent
+    for attr in ("meshdir", "texturedir"):
+        cur = getattr(spec, attr) or ""
+        setattr(spec, attr, str((base / cur).resolve()) + os.sep)
+    from compare.io import write_text
+    try:
+        xml = spec.to_xml()
+    except Exception as e:
+        raise CheckError(f"check_model: could not write the patched model: {_one_line(e)}") from None
+    comment = (f"<!-- patched by compare/check_model.py: geoms {', '.join(names)} get solref {solref} "
+               f"(exported {params['solref']} for {m_cal:g} kg, S' = S m/m' with m' = {head.mass_kg:.6g} kg), "
+               f"solimp {solimp}, condim {condim}, priority {priority}, margin 0, gap 0 -->\n")
+    write_text(out_path, comment + xml)
+    return {"file": str(out_path), "geoms": names, "solref": solref, "solimp": solimp, "condim": condim,
+            "priority": priority, "margin": 0.0, "gap": 0.0, "exported_solref": list(params["solref"]),
+            "exported_mass_kg": m_cal, "mass_rule": "S' = S m/m', D' = D m/m'",
+            "exported_timestep_s": params.get("timestep_s")}
+
+
+# ---------------------------------------------------------------------------------------
+# PyBullet
+# ---------------------------------------------------------------------------------------
+_PB_KIND = {2: "sphere", 3: "box", 4: "cylinder", 5: "mesh", 7: "capsule"}
+
+
+class _Client:
+    def __init__(self):
+        import pybullet as p
+        self.p = p
+        self.cid = p.connect(p.DIRECT)
+        if self.cid < 0:
+            raise EngineError("pybullet: could not connect a DIRECT client")
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        try:
+            self.p.disconnect(self.cid)
+        except Exception:
+            pass
+
+
+def _pb_load(cl: _Client, path: Path) -> list[int]:
+    p = cl.p
+    suffix = path.suffix.lower()
+    if suffix != ".urdf":
+        raise CheckError(f"check_model: --engine pybullet reads URDF here, not {path.name}; use --engine mujoco "
+                         "for MJCF (PyBullet's getCollisionShapeData crashes on compound MJCF bodies)")
+    try:
+        return [p.loadURDF(str(path), flags=p.URDF_USE_INERTIA_FROM_FILE, useFixedBase=False, physicsClientId=cl.cid)]
+    except Exception as e:
+        raise CheckError(f"check_model: PyBullet could not load {path.name}: {_one_line(e)} "
+                         "(check that it is valid URDF and its meshes exist)") from None
+
+
+def isolate_pybullet(path, body: str | None = None, geom: str | None = None, mass_kg: float | None = None) -> IsolatedHead:
+    path = Path(path)
+    if not path.is_file():
+        raise CheckError(f"check_model: no such model file {str(path)!r}; give the path to a URDF file")
+    if geom is not None or body is None:
+        raise CheckError("check_model: --engine pybullet takes --body LINK (the head link); --geom is MuJoCo only")
+    with _Client() as cl:
+        p, cid = cl.p, cl.cid
+        (b,) = _pb_load(cl, path)
+        links = {p.getBodyInfo(b, physicsClientId=cid)[0].decode(): -1}
+        for j in range(p.getNumJoints(b, physicsClientId=cid)):
+            links[p.getJointInfo(b, j, physicsClientId=cid)[12].decode()] = j
+        if body not in links:
+            raise CheckError(f"check_model: no link {body!r} in {path.name}; links: {_list(list(links))}")
+        li = links[body]
+        shapes_raw = p.getCollisionShapeData(b, li, physicsClientId=cid)
+        dyn = p.getDynamicsInfo(b, li, physicsClientId=cid)
+        if li == -1:
+            pos, orn = p.getBasePositionAndOrientation(b, physicsClientId=cid)
+        else:
+            pos, orn = p.getLinkState(b, li, physicsClientId=cid)[:2]   # COM frame in world
+    shapes: list[Shape] = []
+    recs = []
+    for k, s in enumerate(shapes_raw):
+        gtype, dims, fname, lpos, lorn = s[2], s[3], s[4], s[5], s[6]
+        if gtype not in _PB_KIND or gtype == 5:
+            raise CheckError(f"check_model: link {body!r} has a collision shape of PyBullet type {gtype} "
+                             f"({'mesh' if gtype == 5 else 'unsupported'}); PyBullet heads must be sphere, box, "
+                             "capsule or cylinder here (use --engine mujoco for meshes)")
+        kind = _PB_KIND[gtype]
+        rot = quat_to_mat([lorn[3], lorn[0], lorn[1], lorn[2]])
+        kw: dict[str, Any] = {}
+        if kind == "sphere":
+            kw["radius_m"] = dims[0]
+        elif kind in ("capsule", "cylinder"):
+            kw.update(radius_m=dims[1], half_length_m=dims[0] / 2)
+        elif kind == "box":
+            kw["half_extents_m"] = tuple(d / 2 for d in dims)
+        shapes.append(Shape(kind=kind, pos_m=np.asarray(lpos, float), rot=rot, name=f"{body}[{k}]", **kw))
+        recs.append({"type": kind, "dims": list(dims), "pos": list(lpos), "orn_xyzw": list(lorn)})
+    if not shapes:
+        raise CheckError(f"check_model: link {body!r} in {path.name} has no collision geometry; name the link "
+                         "that has a <collision> element")
+    m0 = float(dyn[0])
+    inertia = np.asarray(dyn[2], float)
+    notes = []
+    src = f"getDynamicsInfo mass of link {body!r} (URDF <inertial>)"
+    if mass_kg is not None:
+        if not (mass_kg > 0 and math.isfinite(mass_kg)):
+            raise CheckError(f"check_model: --mass {mass_kg!r} must be a finite number > 0 (kg)")
+        inertia = inertia * (mass_kg / m0) if m0 > 0 else inertia
+        notes.append(f"mass {mass_kg:g} kg from --mass (model gives {m0:.6g} kg)")
+        m0, src = float(mass_kg), "--mass"
+    if not m0 > 1e-9:
+        raise CheckError(f"check_model: link {body!r} has no mass of its own in {path.name}; give --mass KG")
+    contact = {"contactStiffness": float(dyn[9]), "contactDamping": float(dyn[8]), "lateralFriction": float(dyn[1]),
+               "restitution": float(dyn[5])}
+    if contact["contactStiffness"] < 0:
+        notes.append("the link sets no contactStiffness: Bullet's default rigid (ERP/CFM) contact governs")
+    drop_rot = quat_to_mat([orn[3], orn[0], orn[1], orn[2]])
+    return IsolatedHead("pybullet", path, "body", body, m0, src, inertia, np.zeros(3), np.array([1.0, 0, 0, 0]),
+                        shapes, drop_rot, contact, {"link_index": li}, recs, notes)
+
+
+def simulate_pybullet(head: IsolatedHead, height_m: float, timestep_s: float, gravity_mps2: float,
+                      duration_s: float, contact_override: dict | None = None, scene_name: str = "") -> Trajectory:
+    from engines.pybullet_drop import PLANE_STIFFNESS, pybullet_version
+    contact = dict(head.contact, **(contact_override or {}))
+    g = gravity_mps2
+    v0 = math.sqrt(2 * g * height_m)
+    z_touch = -head.geometry()["z_lowest_m"]
+    with _Client() as cl:
+        p, cid = cl.p, cl.cid
+        p.setGravity(0, 0, -g, physicsClientId=cid)
+        p.setPhysicsEngineParameter(fixedTimeStep=float(timestep_s), numSubSteps=0, contactSlop=0.0, physicsClientId=cid)
+        plane = p.createMultiBody(0, p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid), physicsClientId=cid)
+        p.changeDynamics(plane, -1, contactStiffness=PLANE_STIFFNESS, contactDamping=0.0, lateralFriction=1.0,
+                         restitution=0.0, physicsClientId=cid)
+        types, kw = [], {"radii": [], "lengths": [], "halfExtents": [], "collisionFramePositions": [],
+                         "collisionFrameOrientations": []}
+        for r in head.records:
+            t = {"sphere": p.GEOM_SPHERE, "box": p.GEOM_BOX, "capsule": p.GEOM_CAPSULE, "cylinder": p.GEOM_CYLINDER}[r["type"]]
+            types.append(t)
+            d = r["dims"]
+            kw["radii"].append(d[0] if r["type"] == "sphere" else (d[1] if r["type"] in ("capsule", "cylinder") else 0.0))
+            kw["lengths"].append(d[0] if r["type"] in ("capsule", "cylinder") else 0.0)
+            kw["halfExtents"].append([v / 2 for v in d] if r["type"] == "box" else [0, 0, 0])
+            kw["collisionFramePositions"].append(r["pos"])
+            kw["collisionFrameOrientations"].append(r["orn_xyzw"])
+        shape = p.createCollisionShapeArray(types, physicsClientId=cid, **kw)
+        R = head.drop_rot
+        q = _mat_to_quat(R)
+        orn = [q[1], q[2], q[3], q[0]]
+        hb = p.createMultiBody(baseMass=head.mass_kg, baseCollisionShapeIndex=shape, basePosition=[0, 0, z_touch],
+                               baseOrientation=orn, physicsClientId=cid)
+        dyn_kw = {"localInertiaDiagonal": np.maximum(head.inertia_diag, 1e-12).tolist(), "linearDamping": 0.0,
+                  "angularDamping": 0.0, "lateralFriction": contact["lateralFriction"],
+                  "restitution": max(contact.get("restitution", 0.0), 0.0)}
+        if contact["contactStiffness"] > 0:
+            dyn_kw.update(contactStiffness=contact["contactStiffness"], contactDamping=max(contact["contactDamping"], 0.0))
+        p.changeDynamics(hb, -1, physicsClientId=cid, **dyn_kw)
+        p.resetBasePositionAndOrientation(hb, [0, 0, z_touch], orn, physicsClientId=cid)
+        p.resetBaseVelocity(hb, [0, 0, -v0], [0, 0, 0], physicsClientId=cid)
+        n_max = int(math.ceil(duration_s / timestep_s))
+        z, vz, tilt = np.empty(n_max + 1), np.empty(n_max + 1), np.zeros(n_max + 1)
+        z[0], vz[0] = z_touch, -v0
+        n_used, left_at = n_max, None
+        for n in range(n_max):
+            p.stepSimulation(physicsClientId=cid)
+            pos, o = p.getBasePositionAndOrientation(hb, physicsClientId=cid)
+            z[n + 1] = pos[2]
+            vz[n + 1] = p.getBaseVelocity(hb, physicsClientId=cid)[0][2]
+            tilt[n + 1] = _tilt_deg([o[3], o[0], o[1], o[2]], [orn[3], orn[0], orn[1], orn[2]])
+            if not (math.isfinite(z[n + 1]) and math.isfinite(vz[n + 1])):
+                raise EngineError(f"pybullet: non-finite state dropping {head.name!r} from {height_m} m")
+            if left_at is None and n > 0 and z_touch - z[n + 1] < 0 and vz[n + 1] > 0:
+                left_at = n + 1
+            if left_at is not None and n + 1 >= left_at + _STEPS_AFTER_REBOUND:
+                n_used = n + 1
+                break
+        version = pybullet_version()
+    z, vz, tilt = z[:n_used + 1], vz[:n_used + 1], tilt[:n_used + 1]
+    t = np.arange(len(z)) * timestep_s
+    x = z_touch - z
+    a = np.zeros_like(t)
+    a[1:] = np.diff(vz) / timestep_s + g
+    a[x <= 0] = np.where(np.abs(a[x <= 0]) < 1e-6 * g, 0.0, a[x <= 0])
+    a = np.clip(a, 0.0, None)
+    inside = x > 0
+    i1 = int(np.argmax(inside)) if inside.any() else 0
+    t_c = 0.0 if i1 == 0 else float(t[i1 - 1] + timestep_s * (0 - x[i1 - 1]) / (x[i1] - x[i1 - 1]))
+    info = {"engine": "pybullet", "pybullet_version": version, "timestep_s": timestep_s, "v0_mps": v0,
+            "z_touch_m": z_touch, "max_tilt_deg": float(tilt.max()), "rebounded": left_at is not None,
+            "head_contact": contact, "start": "touchdown: lowest point on the plane, vz = -v0",
+            "force": "m (dvz/dt + g) from the base velocity per step"}
+    return Trajectory(t_s=t - t_c, x_m=x, v_mps=-vz, a_mps2=a, force_N=a * head.mass_kg, mass_kg=head.mass_kg,
+                      engine="pybullet", scene=scene_name or f"{head.name}_{height_m:g}m", contact_gravity=True, info=info)
+
+
+PB_MASS_EXPONENT = 0.2   # linear K fitted to Hertz scales as (m v^2)^0.2 k^0.8 (dimensional analysis)
+
+
+def pybullet_stiffness(params: dict, mass_kg: float, v0_mps: float | None = None) -> tuple[float, float, str]:
+    """contactStiffness for a head of ``mass_kg`` from an exported PyBullet JSON:
+    K' = K (m'/m)^0.2 (the least-squares linear K scales as (m v0^2)^0.2 k^0.8);
+    with ``v0_mps`` and a stiffness law K = c v0^p in the JSON, the law at that speed."""
+    ep = params["engine_parameters"]
+    f = (mass_kg / float(params["mass_kg"])) ** PB_MASS_EXPONENT
+    law = params.get("stiffness_law")
+    if v0_mps is not None and law:
+        return float(law["c"]) * v0_mps ** float(law["p"]) * f, float(ep["contactDamping"]), \
+            f"K = c v0^p (c={law['c']:.6g}, p={law['p']:.4g}) x (m'/m)^0.2"
+    return float(ep["contactStiffness"]) * f, float(ep["contactDamping"]), "K (m'/m)^0.2"
+
+
+def apply_pybullet(head: IsolatedHead, params: dict, out_path: Path, heights_m) -> dict:
+    """Write a patched URDF with a <contact> block (stiffness/damping) in the head link."""
+    from compare.io import write_text
+    K, C, rule = pybullet_stiffness(params, head.mass_kg)
+    fr = float(params["engine_parameters"].get("lateralFriction", 0.5))
+    try:
+        tree = ET.parse(head.model_path)
+    except ET.ParseError as e:
+        raise CheckError(f"check_model: could not parse {head.model_path.name} as XML: {_one_line(e)}") from None
+    root = tree.getroot()
+    link = next((l for l in root.iter("link") if l.get("name") == head.name), None)
+    if link is None:
+        raise CheckError(f"check_model: link {head.name!r} not found in {head.model_path.name} for patching")
+    for c in link.findall("contact"):
+        link.remove(c)
+    c = ET.Element("contact")
+    for tag, v in (("lateral_friction", fr), ("stiffness", K), ("damping", C)):
+        ET.SubElement(c, tag, value=repr(float(v)))
+    link.insert(0, c)
+    base = head.model_path.resolve().parent
+    for mesh in root.iter("mesh"):   # keep mesh paths valid from the report directory
+        fn = mesh.get("filename")
+        if fn and "://" not in fn and not os.path.isabs(fn):
+            mesh.set("filename", str((base / fn).resolve()))
+    text = (f"<?xml version=\"1.0\"?>\n<!-- patched by compare/check_model.py: link {head.name} contact stiffness "
+            f"{K:.6g} N/m ({rule}, exported {params['engine_parameters']['contactStiffness']:.6g} N/m for "
+            f"{params['mass_kg']:g} kg, m' = {head.mass_kg:.6g} kg), damping {C:g} -->\n"
+            + ET.tostring(root, encoding="unicode") + "\n")
+    write_text(out_path, text)
+    per_height = []
+    for h in heights_m:
+        v0 = math.sqrt(2 * 9.81 * h)
+        Kh, Ch, r = pybullet_stiffness(params, head.mass_kg, v0)
+        per_height.append({"height_m": h, "v0_mps": v0, "changeDynamics": {"linkIndex": head.options.get("link_index", -1),
+                           "contactStiffness": Kh, "contactDamping": Ch}, "rule": r})
+    return {"file": str(out_path), "link": head.name, "contactStiffness": K, "contactDamping": C,
+            "lateralFriction": fr, "rule": rule, "exported_contactStiffness": params["engine_parameters"]["contactStiffness"],
+            "exported_mass_kg": params["mass_kg"], "exported_timestep_s": params.get("timestep_s"),
+            "changeDynamics_per_height": per_height}
+
+
+def load_params(path, engine: str, subject: str) -> dict:
+    """Read an exported parameter JSON (calibration/export.py) and check it fits the run."""
+    from scenes import registry
+    path = Path(path)
+    if not path.is_file():
+        raise CheckError(f"check_model: no such parameter file {str(path)!r} for --apply; make one with "
+                         f"calibration/export.py --engine {engine} --subject {subject}")
+    try:
+        params = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise CheckError(f"check_model: {path.name} is not a parameter JSON: {_one_line(e)}") from None
+    if params.get("engine") != engine:
+        raise CheckError(f"check_model: {path.name} holds {params.get('engine')!r} parameters, not {engine!r}; "
+                         f"export with --engine {engine}")
+    want = registry.canonical_subject(subject)
+    if params.get("subject") != want:
+        raise CheckError(f"check_model: {path.name} was calibrated for subject {params.get('subject')!r}, not {want!r}; "
+                         f"export with --subject {subject} or check with --subject {params.get('subject')}")
+    need = ("solref", "solimp") if engine == "mujoco" else ("engine_parameters", "mass_kg")
+    missing = [k for k in need if k not in params]
+    if missing:
+        raise CheckError(f"check_model: {path.name} lacks {', '.join(missing)}; re-export it with calibration/export.py")
+    return params
