@@ -1,0 +1,380 @@
+"""Check your own model: drop-test the head of an MJCF or URDF model and grade it
+against the Hertz law of an infant age group and the infant corridors.
+
+    python compare/check_model.py MODEL (--body NAME | --geom NAME) --subject GROUP
+        [--engine mujoco|pybullet] [--heights 0.15,0.30] [--surface aluminium]
+        [--apply PARAMS.json] [--out DIR] [--tol-pct 5] [--hic-tol-pct 10]
+        [--timestep 1e-4] [--mass KG]
+
+The head (the named body with all its collision geoms, or the named geom alone) is taken
+out of the model as a free rigid body with its own mass, inertia and collision geometry
+and dropped without rotation from each height (the isolated-head protocol dummy heads are
+certified with). The reference is the age group's calibrated Hertz law (its k, on the
+surface as ``scenes.registry.drop`` gives it) with the *model head's* mass, gravity kept
+during contact. ``--apply`` patches exported contact parameters (calibration/export.py)
+into the model, writes the patched file next to the report and re-runs the check on it.
+
+Outputs in --out (default results/check_model/): check.csv, check.json, report.md,
+figures/check_accel.png, figures/check_force_compression.png, the patched model.
+Exit code: 0 every graded metric passes, 1 some fail, 2 bad input.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from compare import io  # noqa: E402
+from compare.metrics import METRIC_UNITS, curve_rms_pct, hic, metrics  # noqa: E402
+from compare.user_model import (CheckError, apply_mujoco, apply_pybullet, isolate_mujoco,  # noqa: E402
+                                isolate_pybullet, load_params, simulate_mujoco, simulate_pybullet)
+from engines import EngineError  # noqa: E402
+from engines.hertz import HertzEngine, peaks_gravity  # noqa: E402
+from scenes import G_MPS2, EngineSettings, SceneError, registry  # noqa: E402
+
+DEFAULT_HEIGHTS_M = (0.15, 0.30)
+DEFAULT_TIMESTEP_S = 1e-4
+GRADED = ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "hic15")
+REPORTED = GRADED + ("time_to_peak_ms", "peak_force_N")
+MIN_STEPS_PER_PULSE = 20
+
+
+def _tolerances(tol_pct: float, hic_tol_pct: float) -> dict[str, float]:
+    return {"peak_accel_g": tol_pct, "pulse_width_ms": tol_pct, "max_compression_mm": tol_pct, "hic15": hic_tol_pct}
+
+
+def reference_scene(subject: str, surface: str, height_m: float, mass_kg: float, timestep_s: float):
+    """The age group's Hertz law (k as the registry gives it on ``surface``) with the model's mass."""
+    sc = registry.drop(subject, surface, height_m, settings=EngineSettings(timestep_s=timestep_s))
+    k = sc.stiffness_N_per_m1p5
+    return sc.with_(head=replace(sc.head, mass_kg=mass_kg, stiffness_N_per_m1p5=k),
+                    name=f"check_{sc.head.name}_{surface}_{round(height_m * 100):d}cm")
+
+
+def _safe_metrics(tr) -> tuple[dict, str]:
+    """metrics(), or the measurable subset when the head never leaves the plane."""
+    try:
+        return metrics(tr), ""
+    except ValueError as e:
+        sel = tr.t_s >= 0
+        a_g = tr.a_mps2 / G_MPS2
+        i = int(np.argmax(np.where(sel, a_g, -np.inf)))
+        out = {"peak_accel_g": float(a_g[i]), "pulse_width_ms": math.nan,
+               "max_compression_mm": float(tr.x_m.max()) * 1e3, "time_to_peak_ms": float(tr.t_s[i]) * 1e3,
+               "peak_force_N": float(tr.force_N[sel].max()), "hic15": hic(tr.t_s, a_g),
+               "loading_jerk_g_per_ms": math.nan, "rebound_velocity_ratio": 0.0}
+        return out, f"no rebound within {tr.t_s[-1] * 1e3:.0f} ms ({e}); pulse width undefined"
+
+
+def force_law_fit(tr, E_star_Pa: float) -> dict:
+    """Fit the loading branch: F = k_eff x^1.5 (least squares) and F = c x^n (log-log);
+    invert k = 4/3 E* sqrt(R) for the radius that the measured law implies."""
+    x, v, F = tr.x_m, tr.v_mps, tr.force_N
+    sel = (x > 0) & (v > 0) & (F > 0)
+    if sel.sum() < 4:
+        return {"k_eff_N_per_m1p5": math.nan, "exponent": math.nan, "radius_from_force_m": math.nan, "n_points": int(sel.sum())}
+    xs, Fs = x[sel], F[sel]
+    k_eff = float(np.sum(Fs * xs ** 1.5) / np.sum(xs ** 3))
+    big = xs > 0.05 * xs.max()
+    n = float(np.polyfit(np.log(xs[big]), np.log(Fs[big]), 1)[0]) if big.sum() >= 3 else math.nan
+    return {"k_eff_N_per_m1p5": k_eff, "exponent": n, "radius_from_force_m": (0.75 * k_eff / E_star_Pa) ** 2,
+            "n_points": int(sel.sum())}
+
+
+def _corridor(subject: str, surface: str, height_m: float) -> dict:
+    from compare.engine_runs import _test_refs
+    if surface != "aluminium":
+        return {}
+    scen = f"{registry.canonical_subject(subject)}_aluminium_{round(height_m * 100):d}cm"
+    return _test_refs().get(scen, {})
+
+
+class Checker:
+    """One check run: isolate the head, drop it from each height, grade against Hertz."""
+
+    def __init__(self, engine: str, subject: str, surface: str, heights_m, timestep_s: float,
+                 tol_pct: float, hic_tol_pct: float):
+        self.engine, self.subject, self.surface = engine, subject, surface
+        self.heights = list(heights_m)
+        self.dt = float(timestep_s)
+        self.tol = _tolerances(tol_pct, hic_tol_pct)
+
+    def isolate(self, path, body, geom, mass):
+        iso = isolate_mujoco if self.engine == "mujoco" else isolate_pybullet
+        return iso(path, body=body, geom=geom, mass_kg=mass)
+
+    def simulate(self, head, h, tau, contact_override=None):
+        dur = max(10 * tau, 0.1)
+        if self.engine == "mujoco":
+            return simulate_mujoco(head, h, self.dt, G_MPS2, dur)
+        return simulate_pybullet(head, h, self.dt, G_MPS2, dur, contact_override=contact_override)
+
+    def run(self, head, stage: str, contact_override=None) -> dict:
+        rows, traces, fits, notes = [], {}, [], []
+        hz = HertzEngine(contact_gravity=True)
+        for h in self.heights:
+            sc = reference_scene(self.subject, self.surface, h, head.mass_kg, self.dt)
+            tau = float(peaks_gravity(sc.mass_kg, sc.stiffness_N_per_m1p5, sc.v0_mps, sc.gravity_mps2).pulse_width_s)
+            if tau / self.dt < MIN_STEPS_PER_PULSE:
+                raise CheckError(f"check_model: --timestep {self.dt:g} s gives {tau / self.dt:.1f} steps over the "
+                                 f"{tau * 1e3:.2f} ms Hertz pulse at {h:g} m; use --timestep {tau / MIN_STEPS_PER_PULSE:.2g} "
+                                 "or less (e.g. 1e-4)")
+            ref = hz.simulate(sc)
+            override = contact_override(h) if callable(contact_override) else contact_override
+            tr = self.simulate(head, h, tau, override)
+            m, note = _safe_metrics(tr)
+            mh = metrics(ref)
+            if note:
+                notes.append(f"{stage} {h:g} m: {note}")
+            fit = force_law_fit(tr, sc.effective_modulus_Pa)
+            fit.update(height_m=h, stage=stage, max_tilt_deg=tr.info["max_tilt_deg"],
+                       curve_rms_pct=curve_rms_pct(tr, ref) if not note else math.nan)
+            fits.append(fit)
+            traces[h] = (tr, ref)
+            corr = _corridor(self.subject, self.surface, h)
+            for q in REPORTED:
+                mean, sd, table = corr.get(q, (math.nan, math.nan, ""))
+                lo, hi = (mean - sd, mean + sd) if not math.isnan(sd) else (math.nan, math.nan)
+                dep = (m[q] / mh[q] - 1) * 100 if mh[q] else math.nan
+                tol = self.tol.get(q)
+                rows.append({"stage": stage, "height_m": h, "metric": q, "unit": METRIC_UNITS[q], "model": m[q],
+                             "hertz": mh[q], "departure_pct": dep,
+                             "test_mean": mean, "corridor_low": lo, "corridor_high": hi,
+                             "corridor_source": table if not math.isnan(mean) else "",
+                             "inside_corridor": (bool(lo <= m[q] <= hi) if not math.isnan(lo) else pd.NA),
+                             "tol_pct": tol if tol is not None else math.nan,
+                             "pass": (bool(abs(dep) <= tol) if (tol is not None and math.isfinite(dep)) else
+                                      (False if tol is not None else pd.NA))})
+        return {"rows": rows, "traces": traces, "fits": fits, "notes": notes}
+
+
+def _figures(out: Path, runs: dict, head_name: str) -> list[str]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from compare.report import ENGINE_COLOURS
+    heights = sorted({h for r in runs.values() for h in r["traces"]})
+    n = max(len(heights), 1)
+    fig, axs = plt.subplots(1, n, figsize=(4.2 * n, 3.5), squeeze=False)
+    fig2, axs2 = plt.subplots(1, n, figsize=(4.2 * n, 3.5), squeeze=False)
+    styles = {"as_given": "--", "applied": ":"}
+    for i, h in enumerate(heights):
+        ref = next(r["traces"][h][1] for r in runs.values() if h in r["traces"])
+        axs[0, i].plot(ref.t_s * 1e3, ref.a_mps2 / G_MPS2, color=ENGINE_COLOURS["hertz"], label="Hertz (infant law)")
+        axs2[0, i].plot(ref.x_m * 1e3, ref.force_N, color=ENGINE_COLOURS["hertz"], label="Hertz (infant law)")
+        for stage, r in runs.items():
+            if h not in r["traces"]:
+                continue
+            tr = r["traces"][h][0]
+            sel = (tr.t_s > -1e-3) & (tr.t_s < max(ref.t_s[-1] * 1.5, 0.0) + 5e-3)
+            col = ENGINE_COLOURS.get(tr.engine) if stage == "as_given" else "tab:green"
+            axs[0, i].plot(tr.t_s[sel] * 1e3, tr.a_mps2[sel] / G_MPS2, styles.get(stage, "-."), color=col,
+                           label=f"{head_name} {stage}")
+            axs2[0, i].plot(tr.x_m[sel] * 1e3, tr.force_N[sel], styles.get(stage, "-."), color=col,
+                            label=f"{head_name} {stage}")
+        axs[0, i].set(title=f"{h:g} m", xlabel="time since contact [ms]", ylabel="head acceleration [g]")
+        axs2[0, i].set(title=f"{h:g} m", xlabel="compression [mm]", ylabel="contact force [N]", xlim=(0, None))
+        for ax in (axs[0, i], axs2[0, i]):
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+    io.save_figure(out / "figures" / "check_accel.png", fig)
+    io.save_figure(out / "figures" / "check_force_compression.png", fig2)
+    return ["figures/check_accel.png", "figures/check_force_compression.png"]
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return "inf" if math.isinf(v) else ("" if math.isnan(v) else f"{v:.4g}")
+    return str(v)
+
+
+def check(model_path, subject: str, body: str | None = None, geom: str | None = None, engine: str = "mujoco",
+          heights_m=DEFAULT_HEIGHTS_M, surface: str = "aluminium", apply: str | None = None,
+          out: str | Path = "results/check_model", tol_pct: float = 5.0, hic_tol_pct: float = 10.0,
+          timestep_s: float | None = None, mass_kg: float | None = None) -> dict:
+    """Run the check and write every output; returns the JSON record (``passed`` is the verdict
+    of the last stage: the patched model when ``apply`` is given)."""
+    if engine not in ("mujoco", "pybullet"):
+        raise CheckError(f"check_model: --engine {engine!r}; valid: mujoco, pybullet")
+    try:
+        subject_c = registry.canonical_subject(subject)
+        registry.surface(surface)
+    except SceneError as e:
+        raise CheckError(f"check_model: {e}") from None
+    heights = [float(h) for h in heights_m]
+    if not heights or any(not (h > 0 and math.isfinite(h)) for h in heights):
+        raise CheckError(f"check_model: --heights {heights_m!r} must be drop heights > 0 in m, e.g. 0.15,0.30")
+    for t in (tol_pct, hic_tol_pct):
+        if not (t > 0 and math.isfinite(t)):
+            raise CheckError(f"check_model: tolerance {t!r} must be a percentage > 0")
+    params = load_params(apply, engine, subject) if apply else None
+    dt = float(timestep_s) if timestep_s is not None else float(
+        (params or {}).get("timestep_s") or DEFAULT_TIMESTEP_S)
+    if not (dt > 0 and math.isfinite(dt)):
+        raise CheckError(f"check_model: --timestep {timestep_s!r} must be > 0 s (e.g. 1e-4)")
+    out = io.check_writable(Path(out))
+    ck = Checker(engine, subject_c, registry.surface(surface).name, heights, dt, tol_pct, hic_tol_pct)
+    head = ck.isolate(model_path, body, geom, mass_kg)
+    geo = head.geometry()
+    subj_head = registry.subject(subject_c)
+    runs = {"as_given": ck.run(head, "as_given")}
+    applied = None
+    if params is not None:
+        stem = Path(model_path).stem
+        if engine == "mujoco":
+            patched = out / f"{stem}_patched.xml"
+            applied = apply_mujoco(head, params, patched)
+            head2 = ck.isolate(patched, body, geom, mass_kg)
+            runs["applied"] = ck.run(head2, "applied")
+        else:
+            patched = out / f"{stem}_patched.urdf"
+            applied = apply_pybullet(head, params, patched, heights)
+            io.write_json(out / f"{stem}_changeDynamics.json", applied["changeDynamics_per_height"])
+            head2 = ck.isolate(patched, body, geom, mass_kg)
+            runs["applied"] = ck.run(head2, "applied")
+    rows = pd.DataFrame([r for run in runs.values() for r in run["rows"]])
+    fits = pd.DataFrame([f for run in runs.values() for f in run["fits"]])
+    last = list(runs)[-1]
+    graded = rows[(rows.stage == last) & rows.metric.isin(GRADED)]
+    passed = bool(graded["pass"].astype(bool).all())
+    figs = _figures(out, runs, head.name)
+    sc0 = reference_scene(subject_c, ck.surface, heights[0], head.mass_kg, dt)
+    E_star = sc0.effective_modulus_Pa
+    r_eff = geo["effective_radius_m"]
+    k_geom = 4 / 3 * E_star * math.sqrt(r_eff) if (math.isfinite(r_eff) and r_eff > 0) else math.nan
+    record = {
+        "model": str(model_path), "engine": engine, "selector": head.selector, "head": head.name,
+        "subject": subject_c, "surface": ck.surface, "heights_m": heights, "timestep_s": dt,
+        "model_timestep_s": head.options.get("timestep"), "tolerance_pct": ck.tol, "passed": passed,
+        "verdict_stage": last,
+        "head_mass_kg": head.mass_kg, "mass_source": head.mass_source, "subject_mass_kg": subj_head.mass_kg,
+        "mass_governing": "the isolated head's own mass (isolated-head protocol); the Hertz reference uses it with "
+                          "the age group's k",
+        "inertia_kg_m2": head.inertia_diag.tolist(), "head_contact": head.contact,
+        "model_options": head.options if engine == "mujoco" else {},
+        "geometry": {**geo, "subject_radius_m": subj_head.radius_m,
+                     "effective_radius_departure_pct": (r_eff / subj_head.radius_m - 1) * 100
+                     if math.isfinite(r_eff) else math.inf},
+        "reference": {"law": "m x'' = m g - k x^1.5 (engines.hertz, gravity during contact)",
+                      "stiffness_N_per_m1p5": sc0.stiffness_N_per_m1p5, "mass_kg": head.mass_kg,
+                      "stiffness_source": "age group's calibrated k (scenes.registry.drop on this surface)",
+                      "effective_modulus_Pa": E_star,
+                      "stiffness_from_model_radius_N_per_m1p5": k_geom},
+        "force_law_fits": fits.to_dict("records"),
+        "notes": head.notes + [n for run in runs.values() for n in run["notes"]],
+        "applied": applied, "figures": figs,
+        "files": {"csv": str(out / "check.csv"), "json": str(out / "check.json"), "report": str(out / "report.md")},
+    }
+    io.write_csv(out / "check.csv", rows)
+    io.write_json(out / "check.json", record)
+    io.write_text(out / "report.md", report_md(record, rows, fits))
+    return record
+
+
+def report_md(rec: dict, rows: pd.DataFrame, fits: pd.DataFrame) -> str:
+    from compare.report import md_table
+    g = rec["geometry"]
+    tol = rec["tolerance_pct"]
+    L = [f"# Model check: `{Path(rec['model']).name}` {rec['selector']} `{rec['head']}` vs the {rec['subject']} law", ""]
+    L += [f"**Verdict ({rec['verdict_stage']}): {'PASS' if rec['passed'] else 'FAIL'}** - tolerance on |departure from "
+          f"Hertz|: peak acceleration, pulse width, compression {tol['peak_accel_g']:g} %, HIC15 {tol['hic15']:g} %.", ""]
+    L += ["## Protocol", "",
+          f"- Engine {rec['engine']}, timestep {rec['timestep_s']:g} s"
+          + (f" (the model's own: {rec['model_timestep_s']:g} s)" if rec.get("model_timestep_s") else "")
+          + f"; drops from {', '.join(f'{h:g}' for h in rec['heights_m'])} m onto {rec['surface']}.",
+          f"- Isolated head: the {rec['selector']} `{rec['head']}` as a free rigid body, mass {rec['head_mass_kg']:.4g} kg "
+          f"({rec['mass_source']}); principal inertia {', '.join(f'{v:.4g}' for v in rec['inertia_kg_m2'])} kg m^2; "
+          "dropped in its reference-pose orientation with no rotation.",
+          f"- Mass that governs: {rec['mass_governing']}. The {rec['subject']} subject's own head mass is "
+          f"{rec['subject_mass_kg']:.4g} kg.",
+          f"- Reference: {rec['reference']['law']}, k = {rec['reference']['stiffness_N_per_m1p5']:.4g} N/m^1.5 "
+          f"({rec['reference']['stiffness_source']}), m = {rec['head_mass_kg']:.4g} kg.",
+          f"- Head contact parameters as found: `{rec['head_contact']}`.", ""]
+    if rec["engine"] == "mujoco":
+        L += ["- Surface: a MuJoCo plane with default contact parameters (priority 0); the surface's material enters "
+              "only through the Hertz reference.", ""]
+    L += ["## Contact geometry", "",
+          f"Touching shape: {g['shape']} ({g['curvature_note']}; {g['n_touching']} shape(s) touch first: "
+          f"{', '.join(g['touching'])}). Principal radii at the lowest point: "
+          f"{', '.join(_fmt(r) for r in g['principal_radii_m'])} m.", "",
+          f"**Effective contact radius (1/mean curvature): {_fmt(g['effective_radius_m'])} m**; Gaussian radius "
+          f"sqrt(R1 R2): {_fmt(g['gaussian_radius_m'])} m; the {rec['subject']} head radius is "
+          f"{g['subject_radius_m']:.4g} m (departure {_fmt(g['effective_radius_departure_pct'])} %). "
+          + ("The head is a sphere at the contact." if g["is_sphere"] else
+             "The head is not a sphere at the contact: its curvature differs between directions or it is flat/edged."),
+          "", f"Hertz k from this radius with the subject's E* = {rec['reference']['effective_modulus_Pa']:.4g} Pa: "
+          f"{_fmt(rec['reference']['stiffness_from_model_radius_N_per_m1p5'])} N/m^1.5 (not used for grading).", "",
+          "Measured force law (loading branch): F = k_eff x^1.5 least squares, and the exponent n of F = c x^n; "
+          "`radius_from_force_m` inverts k_eff = 4/3 E* sqrt(R) with the subject's E* (Hertz gives n = 1.5).", ""]
+    cols = ["stage", "height_m", "k_eff_N_per_m1p5", "exponent", "radius_from_force_m", "curve_rms_pct", "max_tilt_deg"]
+    L += [md_table(fits[cols]), ""]
+    for stage in rows.stage.unique():
+        d = rows[rows.stage == stage]
+        L += [f"## Pass/fail: {stage}", "",
+              md_table(d[["height_m", "metric", "unit", "model", "hertz", "departure_pct", "tol_pct", "pass",
+                          "test_mean", "corridor_low", "corridor_high", "inside_corridor", "corridor_source"]]), ""]
+    L += ["Corridors are the infant test mean +- 1 SD (data/infant_drop_tests.csv, all directions; aluminium only); "
+          "empty where the paper gives no SD or no test at that height.", ""]
+    if rec.get("applied"):
+        a = rec["applied"]
+        L += ["## Applied parameters", "", f"Patched model: `{Path(a['file']).name}` (re-checked above as `applied`).", "",
+              "```", *(f"{k}: {v}" for k, v in a.items() if k not in ("file", "changeDynamics_per_height")), "```", ""]
+    if rec["notes"]:
+        L += ["## Notes", "", *(f"- {n}" for n in rec["notes"]), ""]
+    L += ["![acceleration](figures/check_accel.png)", "", "![force-compression](figures/check_force_compression.png)", ""]
+    return "\n".join(L) + "\n"
+
+
+def _heights(s: str) -> list[float]:
+    try:
+        return [float(v) for v in s.split(",") if v.strip()]
+    except ValueError:
+        raise CheckError(f"check_model: --heights {s!r} must be comma-separated heights in m, e.g. 0.15,0.30") from None
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("model", help="MJCF (.xml) or URDF (.urdf) file")
+    sel = ap.add_mutually_exclusive_group(required=True)
+    sel.add_argument("--body", help="the head body (MuJoCo) or link (PyBullet)")
+    sel.add_argument("--geom", help="the head geom (MuJoCo), e.g. a sphere geom of the torso body")
+    ap.add_argument("--subject", required=True, help="age group or subject: neonate, 5mo, 9mo, 11mo, aprica, ...")
+    ap.add_argument("--engine", default="mujoco", choices=["mujoco", "pybullet"])
+    ap.add_argument("--heights", default="0.15,0.30", help="drop heights, m, comma-separated")
+    ap.add_argument("--surface", default="aluminium")
+    ap.add_argument("--apply", help="exported parameter JSON (calibration/export.py) to patch into the model")
+    ap.add_argument("--out", default="results/check_model")
+    ap.add_argument("--tol-pct", type=float, default=5.0, help="tolerance on peak, pulse width, compression, %%")
+    ap.add_argument("--hic-tol-pct", type=float, default=10.0, help="tolerance on HIC15, %%")
+    ap.add_argument("--timestep", type=float, help="s; default: the --apply JSON's, else 1e-4")
+    ap.add_argument("--mass", type=float, help="head mass, kg, where the model gives the head none of its own")
+    a = ap.parse_args(argv)
+    try:
+        rec = check(a.model, a.subject, body=a.body, geom=a.geom, engine=a.engine, heights_m=_heights(a.heights),
+                    surface=a.surface, apply=a.apply, out=a.out, tol_pct=a.tol_pct, hic_tol_pct=a.hic_tol_pct,
+                    timestep_s=a.timestep, mass_kg=a.mass)
+    except CheckError as e:
+        print(str(e), file=sys.stderr)
+        return 2
+    except (SceneError, EngineError, ValueError) as e:
+        print(f"check_model: {' '.join(str(e).split())}", file=sys.stderr)
+        return 2
+    rows = pd.read_csv(Path(a.out) / "check.csv")
+    d = rows[(rows.stage == rec["verdict_stage"]) & rows.metric.isin(GRADED)]
+    for _, r in d.iterrows():
+        print(f"{r.stage:>9} {r.height_m:5.2f} m {r.metric:>20}: {r.model:10.4g} vs Hertz {r.hertz:10.4g} "
+              f"({r.departure_pct:+8.2f} %, tol {r.tol_pct:g} %) {'PASS' if r['pass'] else 'FAIL'}")
+    print(f"check_model: {'PASS' if rec['passed'] else 'FAIL'}; report {Path(a.out) / 'report.md'}")
+    return 0 if rec["passed"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
