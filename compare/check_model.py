@@ -71,6 +71,9 @@ def _safe_metrics(tr) -> tuple[dict, str]:
                "max_compression_mm": float(tr.x_m.max()) * 1e3, "time_to_peak_ms": float(tr.t_s[i]) * 1e3,
                "peak_force_N": float(tr.force_N[sel].max()), "hic15": hic(tr.t_s, a_g),
                "loading_jerk_g_per_ms": math.nan, "rebound_velocity_ratio": 0.0}
+        if tr.x_m.max() <= 0:
+            return out, ("the head never penetrated the plane (a rigid, impulsive contact): compression 0, "
+                         "pulse width undefined")
         return out, f"no rebound within {tr.t_s[-1] * 1e3:.0f} ms ({e}); pulse width undefined"
 
 
@@ -237,6 +240,12 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
         else:
             patched = out / f"{stem}_patched.urdf"
             applied = apply_pybullet(head, params, patched, heights)
+            ach = "; ".join(f"{a['height_m']:g} m: peak {a['peak_accel_err_pct']:+.1f} %, pulse "
+                            f"{a['pulse_width_err_pct']:+.1f} %" for a in params.get("achieved", []))
+            head.notes.append("PyBullet's linear contactStiffness cannot match Hertz in peak and pulse width at once "
+                              f"(calibration.pybullet_fit); the export itself achieved {ach or 'n/a'} for its own "
+                              "sphere. A Hertz-exact PyBullet contact needs the per-step stiffness schedule "
+                              "(engines.pybullet_drop, schedule='hertz'), which a URDF cannot hold.")
             io.write_json(out / f"{stem}_changeDynamics.json", applied["changeDynamics_per_height"])
             head2 = ck.isolate(patched, body, geom, mass_kg)
             runs["applied"] = ck.run(head2, "applied")

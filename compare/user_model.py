@@ -599,11 +599,10 @@ def apply_pybullet(head: IsolatedHead, params: dict, out_path: Path, heights_m) 
     from compare.io import write_text
     K, C, rule = pybullet_stiffness(params, head.mass_kg)
     fr = float(params["engine_parameters"].get("lateralFriction", 0.5))
-    try:
-        tree = ET.parse(head.model_path)
+    try:   # PyBullet tolerates trailing NUL bytes (pybullet_data's humanoid.urdf has one); ElementTree does not
+        root = ET.fromstring(head.model_path.read_bytes().replace(b"\0", b""))
     except ET.ParseError as e:
         raise CheckError(f"check_model: could not parse {head.model_path.name} as XML: {_one_line(e)}") from None
-    root = tree.getroot()
     link = next((l for l in root.iter("link") if l.get("name") == head.name), None)
     if link is None:
         raise CheckError(f"check_model: link {head.name!r} not found in {head.model_path.name} for patching")
