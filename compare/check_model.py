@@ -318,7 +318,11 @@ def report_md(rec: dict, rows: pd.DataFrame, fits: pd.DataFrame) -> str:
           f"sqrt(R1 R2): {_fmt(g['gaussian_radius_m'])} m; the {rec['subject']} head radius is "
           f"{g['subject_radius_m']:.4g} m (departure {_fmt(g['effective_radius_departure_pct'])} %). "
           + ("The head is a sphere at the contact." if g["is_sphere"] else
-             "The head is not a sphere at the contact: its curvature differs between directions or it is flat/edged."),
+             "The head is not a sphere: "
+             + ("its surface is locally spherical at the contact (equal principal curvatures) but with this radius, "
+                "not its size." if g["equal_principal_curvatures"] else
+                "its curvature at the contact differs between directions, or it is flat or edged there "
+                "(a line, face or edge contact is not a Hertz point contact).")),
           "", f"Hertz k from this radius with the subject's E* = {rec['reference']['effective_modulus_Pa']:.4g} Pa: "
           f"{_fmt(rec['reference']['stiffness_from_model_radius_N_per_m1p5'])} N/m^1.5 (not used for grading).", "",
           "Measured force law (loading branch): F = k_eff x^1.5 least squares, and the exponent n of F = c x^n; "

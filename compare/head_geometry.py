@@ -142,4 +142,5 @@ def lowest_point(shapes: list[Shape], Rb: np.ndarray | None = None) -> dict:
             "principal_curvatures_per_m": [k1, k2],
             "principal_radii_m": [math.inf if k <= 0 else (0.0 if math.isinf(k) else 1 / k) for k in (k1, k2)],
             "effective_radius_m": r_mean, "gaussian_radius_m": r_gauss,
-            "is_sphere": s.kind == "sphere" or (math.isfinite(k1) and k1 > 0 and abs(k1 - k2) <= 1e-9 * k1)}
+            "is_sphere": len(touching) == 1 and s.kind == "sphere",
+            "equal_principal_curvatures": bool(math.isfinite(k1) and k1 > 0 and abs(k1 - k2) <= 1e-9 * k1)}
