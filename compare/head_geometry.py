@@ -143,4 +143,4 @@ def lowest_point(shapes: list[Shape], Rb: np.ndarray | None = None) -> dict:
             "principal_radii_m": [math.inf if k <= 0 else (0.0 if math.isinf(k) else 1 / k) for k in (k1, k2)],
             "effective_radius_m": r_mean, "gaussian_radius_m": r_gauss,
             "is_sphere": len(touching) == 1 and s.kind == "sphere",
-            "equal_principal_curvatures": bool(math.isfinite(k1) and k1 > 0 and abs(k1 - k2) <= 1e-9 * k1)}
+            "equal_principal_curvatures": bool(math.isfinite(k1) and k1 > 0 and abs(k1 - k2) <= 1e-6 * k1)}

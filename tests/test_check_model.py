@@ -176,3 +176,32 @@ def test_bad_inputs_give_one_line_errors(tmp_path, shaped, capsys):
     rc, err = _run_bad(capsys, [str(HUMANOID_MJCF), "--geom", "head", "--subject", "9mo", "--timestep", "2e-3",
                                 "--out", out])
     assert rc == 2 and len(err) == 1 and "--timestep" in err[0]
+
+
+def _uv_sphere(r: float, n_lat: int = 24, n_lon: int = 48) -> np.ndarray:
+    v = [(0.0, 0.0, r), (0.0, 0.0, -r)]
+    for i in range(1, n_lat):
+        th = math.pi * i / n_lat
+        for j in range(n_lon):
+            ph = 2 * math.pi * j / n_lon
+            v.append((r * math.sin(th) * math.cos(ph), r * math.sin(th) * math.sin(ph), r * math.cos(th)))
+    return np.array(v)
+
+
+def test_mesh_head_radius_and_massless_body(tmp_path, capsys):
+    verts = " ".join(f"{x:.9g}" for x in _uv_sphere(0.07).ravel())
+    p = tmp_path / "mesh.xml"
+    p.write_text(f'<mujoco><asset><mesh name="ball" vertex="{verts}"/></asset><worldbody>'
+                 '<body name="mhead"><freejoint/><geom name="mhead" type="mesh" mesh="ball" density="1100"/>'
+                 '<body name="visor" pos="0 0 0.3"><geom type="sphere" size="0.05" mass="0"/></body></body>'
+                 '</worldbody></mujoco>')
+    rec = cm.check(p, "9mo", geom="mhead", heights_m=[0.15], out=tmp_path / "m")
+    g = rec["geometry"]
+    assert g["shape"].startswith("mesh") and not g["is_sphere"]
+    assert g["effective_radius_m"] == pytest.approx(0.07, rel=0.01)          # quadric fit near the pole
+    assert g["equal_principal_curvatures"]
+    assert rec["head_mass_kg"] == pytest.approx(4 / 3 * math.pi * 0.07 ** 3 * 1100, rel=0.02)  # polyhedron volume
+    rc, err = _run_bad(capsys, [str(p), "--body", "visor", "--subject", "9mo", "--out", str(tmp_path / "v")])
+    assert rc == 2 and len(err) == 1 and "--mass" in err[0]
+    rec = cm.check(p, "9mo", body="visor", mass_kg=1.5, heights_m=[0.15], out=tmp_path / "v")
+    assert rec["head_mass_kg"] == 1.5 and rec["mass_source"] == "--mass"
