@@ -205,3 +205,16 @@ def test_mesh_head_radius_and_massless_body(tmp_path, capsys):
     assert rc == 2 and len(err) == 1 and "--mass" in err[0]
     rec = cm.check(p, "9mo", body="visor", mass_kg=1.5, heights_m=[0.15], out=tmp_path / "v")
     assert rec["head_mass_kg"] == 1.5 and rec["mass_source"] == "--mass"
+
+
+def test_apply_and_engine_mismatches_are_bad_input(tmp_path, mujoco_params, capsys):
+    out = str(tmp_path / "o")
+    rc, err = _run_bad(capsys, [str(HUMANOID_MJCF), "--geom", "head", "--subject", "neonate", "--apply",
+                                str(mujoco_params), "--out", out])
+    assert rc == 2 and len(err) == 1 and "calibrated for subject 'P14M'" in err[0]
+    rc, err = _run_bad(capsys, [str(HUMANOID_URDF), "--engine", "pybullet", "--body", "neck", "--subject", "9mo",
+                                "--apply", str(mujoco_params), "--out", out])
+    assert rc == 2 and len(err) == 1 and "'mujoco' parameters" in err[0]
+    rc, err = _run_bad(capsys, [str(HUMANOID_MJCF), "--engine", "pybullet", "--body", "torso", "--subject", "9mo",
+                                "--out", out])
+    assert rc == 2 and len(err) == 1 and "--engine mujoco" in err[0]
