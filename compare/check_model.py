@@ -45,6 +45,7 @@ DEFAULT_TIMESTEP_S = 1e-4
 GRADED = ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "hic15")
 REPORTED = GRADED + ("time_to_peak_ms", "peak_force_N")
 MIN_STEPS_PER_PULSE = 20
+CLIP_FACTOR = 3.0   # figures: y-range capped at this multiple of the Hertz peak
 
 
 def _tolerances(tol_pct: float, hic_tol_pct: float) -> dict[str, float]:
@@ -179,10 +180,13 @@ def _figures(out: Path, runs: dict, head_name: str) -> list[str]:
             tr = r["traces"][h][0]
             sel = (tr.t_s > -1e-3) & (tr.t_s < max(ref.t_s[-1] * 1.5, 0.0) + 5e-3)
             col = ENGINE_COLOURS.get(tr.engine) if stage == "as_given" else "tab:green"
-            axs[0, i].plot(tr.t_s[sel] * 1e3, tr.a_mps2[sel] / G_MPS2, styles.get(stage, "-."), color=col,
-                           label=f"{head_name} {stage}")
-            axs2[0, i].plot(tr.x_m[sel] * 1e3, tr.force_N[sel], styles.get(stage, "-."), color=col,
-                            label=f"{head_name} {stage}")
+            clipped = tr.force_N[sel].max() > CLIP_FACTOR * ref.force_N.max()
+            lab = f"{head_name} {stage}" + (f" (clipped at {CLIP_FACTOR:g}x Hertz peak)" if clipped else "")
+            axs[0, i].plot(tr.t_s[sel] * 1e3, tr.a_mps2[sel] / G_MPS2, styles.get(stage, "-."), color=col, label=lab)
+            axs2[0, i].plot(tr.x_m[sel] * 1e3, tr.force_N[sel], styles.get(stage, "-."), color=col, label=lab)
+            if clipped:
+                axs[0, i].set_ylim(-0.05 * CLIP_FACTOR * ref.a_mps2.max() / G_MPS2, CLIP_FACTOR * ref.a_mps2.max() / G_MPS2)
+                axs2[0, i].set_ylim(-0.05 * CLIP_FACTOR * ref.force_N.max(), CLIP_FACTOR * ref.force_N.max())
         axs[0, i].set(title=f"{h:g} m", xlabel="time since contact [ms]", ylabel="head acceleration [g]")
         axs2[0, i].set(title=f"{h:g} m", xlabel="compression [mm]", ylabel="contact force [N]", xlim=(0, None))
         for ax in (axs[0, i], axs2[0, i]):
