@@ -98,7 +98,10 @@ def _corridor(subject: str, surface: str, height_m: float) -> dict:
     if surface != "aluminium":
         return {}
     scen = f"{registry.canonical_subject(subject)}_aluminium_{round(height_m * 100):d}cm"
-    return _test_refs().get(scen, {})
+    # quantity -> (mean, sd, label) of the all-direction test values (Tables 5-9); the
+    # per-direction corridors of Tables 12-15 are in the run_all report
+    return {q: next(r for r in refs if "," not in r[2]) for q, refs in _test_refs().get(scen, {}).items()
+            if any("," not in r[2] for r in refs)}
 
 
 class Checker:

@@ -637,23 +637,14 @@ def apply_pybullet(head: IsolatedHead, params: dict, out_path: Path, heights_m) 
 def load_params(path, engine: str, subject: str) -> dict:
     """Read an exported parameter JSON (calibration/export.py) and check it fits the run."""
     from scenes import registry
+    from calibration.params_file import ParamsFileError, load
     path = Path(path)
-    if not path.is_file():
-        raise CheckError(f"check_model: no such parameter file {str(path)!r} for --apply; make one with "
-                         f"calibration/export.py --engine {engine} --subject {subject}")
-    try:
-        params = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as e:
-        raise CheckError(f"check_model: {path.name} is not a parameter JSON: {_one_line(e)}") from None
-    if params.get("engine") != engine:
-        raise CheckError(f"check_model: {path.name} holds {params.get('engine')!r} parameters, not {engine!r}; "
-                         f"export with --engine {engine}")
+    try:  # shared checks: missing/corrupt file, other engine, missing numbers; warns on a version change
+        params = load(path, engine=engine)
+    except ParamsFileError as e:
+        raise CheckError(f"check_model: --apply {_one_line(e)}") from None
     want = registry.canonical_subject(subject)
     if params.get("subject") != want:
         raise CheckError(f"check_model: {path.name} was calibrated for subject {params.get('subject')!r}, not {want!r}; "
                          f"export with --subject {subject} or check with --subject {params.get('subject')}")
-    need = ("solref", "solimp") if engine == "mujoco" else ("engine_parameters", "mass_kg")
-    missing = [k for k in need if k not in params]
-    if missing:
-        raise CheckError(f"check_model: {path.name} lacks {', '.join(missing)}; re-export it with calibration/export.py")
     return params

@@ -214,7 +214,7 @@ def test_apply_and_engine_mismatches_are_bad_input(tmp_path, mujoco_params, caps
     assert rc == 2 and len(err) == 1 and "calibrated for subject 'P14M'" in err[0]
     rc, err = _run_bad(capsys, [str(HUMANOID_URDF), "--engine", "pybullet", "--body", "neck", "--subject", "9mo",
                                 "--apply", str(mujoco_params), "--out", out])
-    assert rc == 2 and len(err) == 1 and "'mujoco' parameters" in err[0]
+    assert rc == 2 and len(err) == 1 and "parameters are for mujoco, not pybullet" in err[0]
     rc, err = _run_bad(capsys, [str(HUMANOID_MJCF), "--engine", "pybullet", "--body", "torso", "--subject", "9mo",
                                 "--out", out])
     assert rc == 2 and len(err) == 1 and "--engine mujoco" in err[0]
