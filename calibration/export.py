@@ -29,6 +29,8 @@ def main(argv=None) -> int:
     ap.add_argument("--timestep", type=float, default=1e-4, help="s (default 1e-4)")
     ap.add_argument("--heights", default="0.15,0.3,2.0", help="comma list of drop heights, m")
     ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--max-evaluations", type=int, default=None,
+                    help="calibration budget (MuJoCo rollouts, default 100; PyBullet objective evaluations)")
     a = ap.parse_args(argv)
     try:
         registry.canonical_subject(a.subject)
@@ -38,13 +40,24 @@ def main(argv=None) -> int:
         if not a.timestep > 0:
             raise SceneError(f"--timestep {a.timestep!r}: must be > 0 s, e.g. 1e-4")
         out = check_writable(a.out)
+        if a.max_evaluations is not None and a.max_evaluations < 1:
+            raise SceneError(f"--max-evaluations {a.max_evaluations}: give a budget >= 1 (default: the engine's)")
+        budget = {} if a.max_evaluations is None else \
+            {"max_rollouts" if a.engine == "mujoco" else "max_evaluations": a.max_evaluations}
         import importlib
         res = importlib.import_module(EXPORTERS[a.engine]).export(subject=a.subject, timestep_s=a.timestep,
-                                                                  heights_m=heights, out_dir=out)
-    except (SceneError, ValueError, RuntimeError) as e:
+                                                                  heights_m=heights, out_dir=out, **budget)
+    except (SceneError, ValueError, RuntimeError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     print(json.dumps(res, indent=2, default=str))
+    converged = res.get("converged", (res.get("calibration") or {}).get("converged"))
+    if converged is False:  # files are written (with converged: false) so the miss can be inspected
+        msg = res.get("message") or (res.get("calibration") or {}).get("message", "")
+        print(f"export: calibration did NOT converge ({' '.join(str(msg).split())}); the files record "
+              "converged: false and the achieved errors. Fix: raise --max-evaluations, or check the "
+              "timestep resolves the impact (see the report's timestep table)", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -384,7 +384,7 @@ def main(argv=None) -> int:
     except CheckError as e:
         print(str(e), file=sys.stderr)
         return 2
-    except (SceneError, EngineError, ValueError) as e:
+    except (SceneError, EngineError, ValueError, OSError) as e:
         print(f"check_model: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
     rows = pd.read_csv(Path(a.out) / "check.csv")

@@ -76,16 +76,20 @@ def save_figure(path: Path, fig) -> Path:
         plt.close(fig)
 
 
+class OutputNotWritable(OSError):
+    """The output directory cannot be created or written (message names it and the fix)."""
+
+
 def check_writable(out_dir: Path) -> Path:
-    """Create out_dir and prove it is writable, or raise a clear error."""
+    """Create out_dir and prove it is writable, or raise :class:`OutputNotWritable`."""
     out_dir = Path(out_dir)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
         probe = tempfile.NamedTemporaryFile(dir=out_dir, prefix=".probe", delete=True)
         probe.close()
     except OSError as e:
-        raise SystemExit(f"error: output directory {str(out_dir)!r} is not writable ({e.strerror}); "
-                         "choose another with --out DIR") from None
+        raise OutputNotWritable(f"output directory {str(out_dir)!r} is not writable ({e.strerror}); "
+                                "choose another with --out DIR") from None
     return out_dir
 
 

@@ -44,7 +44,11 @@ def main(argv=None) -> int:
     except (ValueError, SceneError) as e:
         print(f"run_all: error: {e}", file=sys.stderr)
         return 2
-    out = io.check_writable(args.out)
+    try:
+        out = io.check_writable(args.out)
+    except io.OutputNotWritable as e:
+        print(f"run_all: error: {e}", file=sys.stderr)
+        return 2
     t0 = time.perf_counter()
     status = run(out, quick=args.quick, engines=engines, subjects=subjects, progress=not args.no_progress)
     failed = [s for s in status["steps"] if s["status"] != "ok"]
