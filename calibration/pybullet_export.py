@@ -35,12 +35,14 @@ _ERR = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct", 
 
 
 def urdf_text(name: str, mass_kg: float, radius_m: float, stiffness: float, damping: float,
-              lateral_friction: float) -> str:
-    """URDF of a solid-sphere head with an explicit <contact> block."""
+              lateral_friction: float, engine_version: str | None = None) -> str:
+    """URDF of a solid-sphere head with an explicit <contact> block (the comment names the
+    PyBullet version the contact was tuned with)."""
+    tuned = f" with PyBullet {engine_version}" if engine_version else ""
     I = 0.4 * mass_kg * radius_m ** 2
     r = repr(float(radius_m))
     return f"""<?xml version="1.0"?>
-<!-- {name} head for PyBullet: solid sphere, contact calibrated to Hertz (see the JSON). -->
+<!-- {name} head for PyBullet: solid sphere, contact calibrated to Hertz{tuned} (see the JSON). -->
 <robot name="{name}_head">
   <link name="head">
     <contact>
@@ -74,7 +76,16 @@ Criterion {meta["criterion"]!r} ({meta["mode"]}), timestep {meta["timestep_s"]!r
 PyBullet {meta["engine_version"]}. Start the drop at touchdown (centre at z = R, vz = -v0) or above it.
 The calibration holds only at this timestep with numSubSteps 0 and contactSlop 0.
 """
+import warnings
+from importlib.metadata import version
+
 import pybullet as p
+
+TUNED_WITH_PYBULLET = {meta["engine_version"]!r}
+if version("pybullet") != TUNED_WITH_PYBULLET:
+    warnings.warn(f"these contact parameters were tuned with PyBullet {{TUNED_WITH_PYBULLET}}, installed is "
+                  f"{{version('pybullet')}}: re-check them (python compare/drop.py --engine pybullet --params JSON) "
+                  "or re-export")
 
 TIMESTEP_S = {meta["timestep_s"]!r}
 MASS_KG = {meta["mass_kg"]!r}
@@ -166,7 +177,7 @@ def export(subject: str, timestep_s: float, heights_m: Sequence[float], out_dir:
     stem = f"{name}_pybullet"
     urdf_path, json_path, snip_path = (out_dir / f"{stem}_head.urdf", out_dir / f"{stem}.json",
                                        out_dir / f"{stem}_snippet.py")
-    write_text(urdf_path, urdf_text(name, s0.mass_kg, s0.head.radius_m, K, C, lateral_friction))
+    write_text(urdf_path, urdf_text(name, s0.mass_kg, s0.head.radius_m, K, C, lateral_friction, pybullet_version()))
     # re-simulate from the written URDF (its <contact> block supplies K, C, friction)
     eng = PybulletEngine(urdf_path=urdf_path, lateral_friction=lateral_friction)
     try:

@@ -150,7 +150,8 @@ def run_engine(name: str, quick: bool = False, subjects=None, timestep_s: float 
 
 
 def _hertz_corridor_share_pct(rep) -> float:
-    t = rep[rep.table.isin(["Table 5", "Table 6", "Table 7", "Table 8"]) & rep.test_sd.notna() & (rep.direction == "all")]
+    # the same rows the engines are graded on: every test value with an SD (Tables 5-8, 12-15)
+    t = rep[rep.test_sd.notna()]
     return float(t.in_corridor_gravity.astype(bool).mean() * 100) if len(t) else float("nan")
 
 

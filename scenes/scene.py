@@ -87,6 +87,11 @@ class Surface:
         object.__setattr__(self, "radius_m", _positive(o, "radius_m", self.radius_m, allow_inf=True))
 
 
+# engine option names accepted in EngineSettings.options (by each engine's own names); an
+# unknown key is refused rather than ignored, so a typo never silently falls back to a default
+ENGINE_OPTIONS = {"solref": "mujoco", "solimp": "mujoco", "contactStiffness": "pybullet", "contactDamping": "pybullet"}
+
+
 @dataclass(frozen=True)
 class EngineSettings:
     """Simulation settings shared by the time-stepping engines.
@@ -112,6 +117,10 @@ class EngineSettings:
             _positive("EngineSettings", "duration_s", self.duration_s)
         if self.condim not in (1, 3, 4, 6):
             raise SceneError(f"EngineSettings.condim = {self.condim!r}; valid values are 1, 3, 4, 6")
+        unknown = sorted(set(self.options or {}) - set(ENGINE_OPTIONS))
+        if unknown:
+            raise SceneError(f"EngineSettings.options has unknown key(s) {', '.join(map(repr, unknown))}; "
+                             f"valid: {', '.join(f'{k} ({e})' for k, e in ENGINE_OPTIONS.items())}")
 
 
 @dataclass(frozen=True)

@@ -189,3 +189,17 @@ def test_no_rebound_raises(engine):
             engine.simulate(_scene())
     finally:
         engine.contact_damping = 0.0
+
+
+def test_exported_snippet_and_urdf_name_their_pybullet_version(exported):
+    import warnings
+    out, meta = exported
+    assert f"PyBullet {meta['engine_version']}" in (out / "neonate_pybullet_head.urdf").read_text()
+    code = (out / "neonate_pybullet_snippet.py").read_text()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        exec(compile(code, "snippet", "exec"), {"__name__": "snippet"})  # same version: silent
+    other = code.replace(f"TUNED_WITH_PYBULLET = {meta['engine_version']!r}", "TUNED_WITH_PYBULLET = '3.0.0'")
+    assert other != code
+    with pytest.warns(UserWarning, match="tuned with PyBullet 3.0.0"):
+        exec(compile(other, "snippet", "exec"), {"__name__": "snippet"})
