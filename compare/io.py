@@ -9,6 +9,8 @@ from pathlib import Path
 from typing import Any
 
 
+_UMASK = os.umask(0)
+os.umask(_UMASK)
 _RECORD: list[list[Path]] = []  # stack of open recorders (see ``recording``)
 
 
@@ -41,6 +43,7 @@ def _atomic(path: Path, write) -> Path:
             write(f)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the file the usual permissions
         os.replace(tmp, path)
         for rec in _RECORD:
             rec.append(path)

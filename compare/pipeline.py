@@ -1,6 +1,7 @@
 """The run_all pipeline: each step isolated so that one failure never loses the others."""
 from __future__ import annotations
 
+import re
 import sys
 import time
 import traceback
@@ -183,11 +184,23 @@ def _run(out: Path, quick: bool, engines, subjects, progress: bool) -> dict:
     def write_report():
         md = build_markdown(rep, mb, rng, results.get("checks"), inc, eng_df, eng_failures, eng_params, steps, quick,
                             results.get("targets_md", ""))
+        md = _mark_missing_figures(md, out)
         io.write_text(out / "report.md", md)
         io.write_text(out / "report.html", html_report.markdown_to_html(md, out))
     step("report", write_report)
     return {"steps": steps, "quick": quick, "engines": engine_list, "subjects": subjects,
             "failed_cases": len(eng_failures), "complete": True, "console_summary": console}
+
+
+def _mark_missing_figures(md: str, out: Path) -> str:
+    """Replace links to figures this run did not produce by a visible note (no broken links)."""
+    def fix(line: str) -> str:
+        m = re.fullmatch(r"!\[[^\]]*\]\((figures/[^)]+)\)", line.strip())
+        if m and not (out / m.group(1)).is_file():
+            return f"*(figure `{m.group(1)}` not produced in this run: a --quick or engine-filtered run leaves it out; " \
+                   "a failed step is listed under Run status)*"
+        return line
+    return "\n".join(fix(ln) for ln in md.split("\n"))
 
 
 # (tables, section title, figures): one report section per study of the paper

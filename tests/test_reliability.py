@@ -108,3 +108,10 @@ def test_bad_engine_or_subject_names_exit_2_before_any_work(tmp_path, capsys):
     assert run_all.main(["--out", str(tmp_path / "y"), "--subjects", "7mo"]) == 2
     assert "unknown subject '7mo'" in capsys.readouterr().err
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+def test_outputs_get_the_usual_file_permissions(tmp_path):
+    p = io.write_text(tmp_path / "x.csv", "a\n")
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (p.stat().st_mode & 0o777) == (0o666 & ~umask)

@@ -164,3 +164,12 @@ def test_quick_engine_rows_content(quick_mujoco_run):
                                      ("vertex", "occiput", "forehead", "right_parietal", "left_parietal")}
     md = (out / "report.md").read_text()
     assert "### Impact direction (Tables 12-15)" in md and "Inside the corridor" in md
+
+
+def test_report_links_only_figures_that_exist(quick_mujoco_run):
+    import re
+    out, _ = quick_mujoco_run
+    md = (out / "report.md").read_text()
+    links = re.findall(r"!\[[^\]]*\]\((figures/[^)]+)\)", md)
+    assert links and all((out / f).is_file() for f in links)
+    assert "engines_jerk_2m.png` not produced in this run" in md  # --quick has no 2 m drop
