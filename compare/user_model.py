@@ -648,3 +648,258 @@ def load_params(path, engine: str, subject: str) -> dict:
         raise CheckError(f"check_model: {path.name} was calibrated for subject {params.get('subject')!r}, not {want!r}; "
                          f"export with --subject {subject} or check with --subject {params.get('subject')}")
     return params
+
+
+# ---------------------------------------------------------------------------------------
+# MuJoCo: the whole model dropped with the head leading
+# ---------------------------------------------------------------------------------------
+WHOLE_MODEL_FLOOR = "check_whole_model_floor"
+
+
+def _rotation_onto(d: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """The minimal rotation taking unit vector ``d`` onto unit vector ``target`` (Rodrigues);
+    antiparallel vectors turn about the first axis of x, y perpendicular to ``d``."""
+    d = np.asarray(d, float) / np.linalg.norm(d)
+    t = np.asarray(target, float) / np.linalg.norm(target)
+    c = float(np.dot(d, t))
+    ax = np.cross(d, t)
+    s = float(np.linalg.norm(ax))
+    if s < 1e-12:
+        if c > 0:
+            return np.eye(3)
+        e = np.array([1.0, 0, 0]) if abs(d[0]) < 0.9 else np.array([0, 1.0, 0])
+        u = e - np.dot(e, d) * d
+        u /= np.linalg.norm(u)
+        return 2 * np.outer(u, u) - np.eye(3)
+    k = ax / s
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + s * K + (1 - c) * K @ K
+
+
+@dataclass
+class WholeModel:
+    """The user's full MuJoCo model, ready to drop with the head leading."""
+
+    model: Any
+    head_body_id: int
+    head_body: str
+    root_body: str
+    head_geoms: list[int]
+    floor_id: int
+    qpos_start: np.ndarray          # head-leading pose, lowest head point at z = gap
+    free_dof: int                   # qvel address of the root free joint
+    head_point_local: np.ndarray    # the measured point (head COM) in the head body frame
+    head_mass_kg: float             # the isolated head's mass (IsolatedHead.mass_kg)
+    head_body_mass_kg: float        # mass of the body owning the head geoms
+    total_mass_kg: float            # the whole model (root subtree)
+    rotation_deg: float
+    gap_m: float
+    notes: list[str] = field(default_factory=list)
+
+
+def prepare_whole_model(head: IsolatedHead, timestep_s: float, gravity_mps2: float, gap_m: float = GAP_M) -> WholeModel:
+    """Load the user's whole model with MjSpec, free its root body (a free joint is added if
+    it has none), turn it rigidly (minimal rotation about its COM in the reference pose qpos0)
+    so that the direction from the whole model's COM to the head's COM points straight down,
+    and place it with the head's lowest point ``gap_m`` above a plane like the isolated drop's.
+    World geoms and other top-level bodies stop colliding; actuators are disabled."""
+    mujoco = _mj()
+    if head.engine != "mujoco":
+        raise CheckError("check_model: --whole-model is MuJoCo only; use --engine mujoco with an MJCF model")
+    spec, model = load_mujoco_spec(head.model_path)
+    notes: list[str] = []
+    gids = [int(r["id"]) for r in head.records]
+    bid = int(model.geom_bodyid[gids[0]])
+    if bid == 0:
+        raise CheckError("check_model: --whole-model: the head geoms belong to the world body; nothing can fall")
+    root = bid
+    while int(model.body_parentid[root]) != 0:
+        root = int(model.body_parentid[root])
+    sroot = spec.bodies[root]
+    root_name = sroot.name or f"body{root}"
+    bname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, bid) or f"body{bid}"
+    head_names = []
+    for k, r in enumerate(head.records):   # name the head geoms so they can be found after recompiling
+        sg = spec.geom(r["name"]) if r["named"] else spec.geoms[r["id"]]
+        if not r["named"]:
+            sg.name = f"check_head_geom{k}"
+        head_names.append(sg.name)
+    jtypes = [int(model.jnt_type[j]) for j in range(model.njnt) if int(model.jnt_bodyid[j]) == root]
+    if jtypes and jtypes != [int(mujoco.mjtJoint.mjJNT_FREE)]:
+        raise CheckError(f"check_model: --whole-model: the root body {root_name!r} has its own non-free joints "
+                         f"({len(jtypes)}); it needs a free joint or none (one is then added)")
+    if not jtypes:
+        sroot.add_freejoint(name="check_whole_model_free")
+        notes.append(f"whole_model: the root body {root_name!r} had no free joint; one was added")
+    # everything that is not the head's own tree stops colliding (the plane below is the only floor)
+    off = [g for g in spec.worldbody.geoms if g.contype or g.conaffinity]
+    for g in off:
+        g.contype, g.conaffinity = 0, 0
+    if off:
+        notes.append("whole_model: the model's own world geoms stop colliding ("
+                     + ", ".join(g.name or "unnamed" for g in off) + "); the drop uses its own plane")
+    others = [b for i, b in enumerate(spec.bodies) if i > 0 and model.body_parentid[i] == 0 and i != root]
+    for b in others:
+        for g in b.find_all(mujoco.mjtObj.mjOBJ_GEOM):
+            g.contype, g.conaffinity = 0, 0
+    if others:
+        notes.append("whole_model: other top-level bodies kept but not colliding: "
+                     + ", ".join(b.name or "unnamed" for b in others))
+    off_names = {g.name for g in off if g.name}
+    for p in list(spec.pairs):
+        if p.geomname1 in off_names or p.geomname2 in off_names:
+            spec.delete(p)
+    ref = mujoco.MjSpec().worldbody.add_geom()   # MuJoCo's built-in geom defaults, as the isolated drop's plane
+    fl = spec.worldbody.add_geom(name=WHOLE_MODEL_FLOOR, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[5, 5, 0.1])
+    for k in ("contype", "conaffinity", "condim", "priority", "solmix", "margin", "gap"):
+        setattr(fl, k, getattr(ref, k))
+    for k in ("friction", "solref", "solimp"):
+        setattr(fl, k, list(getattr(ref, k)))
+    fl.material = ""
+    spec.option.timestep = float(timestep_s)
+    spec.option.gravity = [0.0, 0.0, -gravity_mps2]
+    if model.nu:
+        spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
+        notes.append(f"whole_model: {model.nu} actuator(s) passive (actuation disabled: no motor force, no servo bias)")
+    try:
+        m = spec.compile()
+    except Exception as e:
+        raise CheckError(f"check_model: --whole-model: the freed model does not compile: {_one_line(e)}") from None
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    jfree = next(j for j in range(m.njnt) if int(m.jnt_bodyid[j]) == root)
+    qa, va = int(m.jnt_qposadr[jfree]), int(m.jnt_dofadr[jfree])
+    lim = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}" for j in range(m.njnt)
+           if m.jnt_limited[j] and m.jnt_type[j] in (2, 3)
+           and not (m.jnt_range[j, 0] <= m.qpos0[m.jnt_qposadr[j]] <= m.jnt_range[j, 1])]
+    if lim:
+        notes.append("whole_model: joint(s) outside their range in the reference pose qpos0 (their limits act from "
+                     "the start): " + ", ".join(lim))
+    com = d.subtree_com[root].copy()
+    Rh0 = d.xmat[bid].reshape(3, 3).copy()
+    c_head = d.xpos[bid] + Rh0 @ head.ipos
+    dvec = c_head - com
+    if np.linalg.norm(dvec) < 1e-9:
+        raise CheckError("check_model: --whole-model: the head's centre is at the whole model's centre of mass; "
+                         "there is no head-leading direction")
+    R = _rotation_onto(dvec, np.array([0.0, 0.0, -1.0]))
+    rot_deg = math.degrees(math.acos(max(-1.0, min(1.0, (np.trace(R) - 1) / 2))))
+    z_low = lowest_point(head.shapes, R @ Rh0)["z_lowest_m"]
+    p_h = com + R @ (d.xpos[bid] - com)
+    shift = np.array([-com[0], -com[1], gap_m - (p_h[2] + z_low)])
+    qpos = m.qpos0.copy()
+    qpos[qa:qa + 3] = com + R @ (d.xpos[root] - com) + shift
+    qpos[qa + 3:qa + 7] = _mat_to_quat(R @ d.xmat[root].reshape(3, 3))
+    floor_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, WHOLE_MODEL_FLOOR)
+    gids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n) for n in head_names]
+    return WholeModel(m, bid, bname, root_name, gids, floor_id, qpos, va, np.asarray(head.ipos, float).copy(),
+                      head.mass_kg, float(m.body_mass[bid]), float(m.body_subtreemass[root]), rot_deg, gap_m, notes)
+
+
+def simulate_whole_mujoco(wm: WholeModel, height_m: float, gravity_mps2: float, duration_s: float,
+                          scene_name: str = "") -> tuple[Trajectory, dict]:
+    """Drop the whole model, head leading, so the head touches down at v0 = sqrt(2 g h).
+
+    Measured: the contact force on the head geoms (sum of mj_contactForce normal, vertical
+    component, over head-plane contacts), the vertical position and velocity of the head's
+    COM point on the body owning the head geoms (``mj_jac`` times qvel), its acceleration
+    ``dvz/dt + g`` (what a head accelerometer reads), and any other geom's contact with the
+    plane. Returns the head-contact Trajectory (a = measured acceleration, F = contact force,
+    x = the head point's drop below its touchdown height) and a dict with the effective mass."""
+    mujoco = _mj()
+    m, g = wm.model, gravity_mps2
+    dt = float(m.opt.timestep)
+    d = mujoco.MjData(m)
+    d.qpos[:] = wm.qpos_start
+    v0 = math.sqrt(2 * g * height_m)
+    v2 = v0 * v0 - 2 * g * wm.gap_m
+    if v2 <= 0:
+        raise CheckError(f"check_model: drop height {height_m} m is below the start gap {wm.gap_m} m")
+    d.qvel[:] = 0.0
+    d.qvel[wm.free_dof + 2] = -math.sqrt(v2)
+    head = set(wm.head_geoms)
+    fl = wm.floor_id
+    t_gap = (math.sqrt(v2 + 2 * g * wm.gap_m) - math.sqrt(v2)) / g
+    n_max = int(math.ceil((t_gap + duration_s) / dt)) + 1
+    t, z, vz, F, Fo = (np.zeros(n_max) for _ in range(5))
+    jacp = np.zeros((3, m.nv))
+    f6 = np.zeros(6)
+    other: dict[str, float] = {}
+    other_t: list[float] = []
+    n_used, left_at = n_max, None
+    z_touch = None
+    for i in range(n_max):
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        p = d.xpos[wm.head_body_id] + d.xmat[wm.head_body_id].reshape(3, 3) @ wm.head_point_local
+        mujoco.mj_jac(m, d, jacp, None, p, wm.head_body_id)
+        t[i], z[i], vz[i] = d.time, p[2], float(jacp[2] @ d.qvel)
+        if z_touch is None:
+            z_touch = z[0] - wm.gap_m
+        mujoco.mj_step(m, d)
+        f, fo = 0.0, 0.0
+        for c in range(d.ncon):
+            con = d.contact[c]
+            if fl not in (con.geom1, con.geom2):
+                continue
+            o = con.geom2 if con.geom1 == fl else con.geom1
+            mujoco.mj_contactForce(m, d, c, f6)
+            fn = abs(f6[0]) * abs(con.frame[2])
+            if o in head:
+                f += fn
+            elif fn > 0:
+                fo += fn
+                nm = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, o) or f"geom{o}"
+                other[nm] = max(other.get(nm, 0.0), fn)
+                other_t.append(float(t[i]))
+        F[i], Fo[i] = f, fo
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            raise EngineError(f"mujoco: the whole-model drop from {height_m} m went non-finite at t={d.time:.4g} s")
+        if left_at is None and i > 0 and z_touch - z[i] < 0 and vz[i] > 0 and F[:i + 1].max() > 0 and F[i] == 0:
+            left_at = i
+        if left_at is not None and i >= left_at + _STEPS_AFTER_REBOUND:
+            n_used = i + 1
+            break
+    t, z, vz, F, Fo = t[:n_used], z[:n_used], vz[:n_used], F[:n_used], Fo[:n_used]
+    x = z_touch - z
+    a = np.zeros_like(t)
+    a[:-1] = np.diff(vz) / dt + g         # forward difference: the force at state i changes v_i to v_i+1
+    a[-1] = a[-2]
+    inside = x > 0
+    if not inside.any():
+        raise EngineError(f"mujoco: the whole model's head {wm.head_body!r} never reached the plane")
+    i1 = int(np.argmax(inside))
+    t_c = t[i1 - 1] + (t[i1] - t[i1 - 1]) * (0 - x[i1 - 1]) / (x[i1] - x[i1 - 1]) if i1 > 0 else t[0]
+    # the head's force pulse: from its first contact force to the first step without one
+    j0 = int(np.argmax(F > 0)) if (F > 0).any() else 0
+    after = np.flatnonzero(F[j0:] <= 0)
+    j1 = j0 + int(after[0]) if len(after) else len(F) - 1
+    separated = bool(len(after))
+    impulse = float(np.sum(F[j0:j1]) * dt)
+    dv = float(vz[j1] - vz[j0]) + g * (t[j1] - t[j0])     # gravity's share taken out: the accelerometer's change
+    m_eff = impulse / dv if dv > 0 else math.nan
+    # loading phase: from the first contact force to the head's stop (its vertical velocity first >= 0)
+    up = np.flatnonzero(vz[j0:] >= 0)
+    js = j0 + int(up[0]) if len(up) else j1
+    imp_l = float(np.sum(F[j0:js]) * dt)
+    dv_l = float(vz[js] - vz[j0]) + g * (t[js] - t[j0])
+    m_eff_l = imp_l / dv_l if dv_l > 0 else math.nan
+    t_lo, t_hi = t[j0], t[j1]
+    during = [tt for tt in other_t if t_lo <= tt <= t_hi]
+    eff = {"m_eff_kg": m_eff, "impulse_Ns": impulse, "delta_v_mps": dv, "pulse_start_ms": (t_lo - t_c) * 1e3,
+           "pulse_end_ms": (t_hi - t_c) * 1e3, "head_separated": separated,
+           "m_eff_loading_kg": m_eff_l, "impulse_loading_Ns": imp_l, "delta_v_loading_mps": dv_l,
+           "head_stop_ms": (t[js] - t_c) * 1e3,
+           "other_geom_contact": bool(during), "other_geoms": sorted(other),
+           "other_contact_first_ms": (min(other_t) - t_c) * 1e3 if other_t else math.nan,
+           "other_force_max_N": float(Fo.max()) if len(Fo) else 0.0,
+           "head_mass_kg": wm.head_mass_kg, "head_body_mass_kg": wm.head_body_mass_kg,
+           "total_mass_kg": wm.total_mass_kg}
+    info = {"engine": "mujoco", "mujoco_version": mujoco.__version__, "timestep_s": dt, "gap_m": wm.gap_m,
+            "v0_mps": v0, "z_touch_m": float(z_touch), "max_tilt_deg": math.nan, "rebounded": left_at is not None,
+            "protocol": "whole model, head leading", "measured_body": wm.head_body,
+            "force": "sum of mj_contactForce normal over head-plane contacts (vertical component)",
+            "acceleration": "d(vz)/dt + g of the head's COM point on its body (forward difference of mj_jac qvel)"}
+    tr = Trajectory(t_s=t - t_c, x_m=x, v_mps=-vz, a_mps2=a, force_N=F, mass_kg=wm.head_mass_kg, engine="mujoco",
+                    scene=scene_name or f"{wm.head_body}_whole_{height_m:g}m", contact_gravity=True, info=info)
+    return tr, eff
