@@ -4,7 +4,7 @@ against the Hertz law of an infant age group and the infant corridors.
     python compare/check_model.py MODEL (--body NAME | --geom NAME) --subject GROUP
         [--engine mujoco|pybullet] [--heights 0.15,0.30] [--surface aluminium]
         [--apply PARAMS.json] [--out DIR] [--tol-pct 5] [--hic-tol-pct 10]
-        [--timestep 1e-4] [--mass KG]
+        [--timestep 1e-4] [--mass KG] [--whole-model]
 
 The head (the named body with all its collision geoms, or the named geom alone) is taken
 out of the model as a free rigid body with its own mass, inertia and collision geometry
@@ -13,6 +13,8 @@ certified with). The reference is the age group's calibrated Hertz law (its k, o
 surface as ``scenes.registry.drop`` gives it) with the *model head's* mass, gravity kept
 during contact. ``--apply`` patches exported contact parameters (calibration/export.py)
 into the model, writes the patched file next to the report and re-runs the check on it.
+``--whole-model`` (MuJoCo) also drops the whole model with the head leading and reports the
+effective mass at the contact (informational: it does not change the verdict).
 
 Outputs in --out (default results/check_model/): check.csv, check.json, report.md,
 figures/check_accel.png, figures/check_force_compression.png, the patched model.
@@ -35,7 +37,8 @@ import pandas as pd  # noqa: E402
 from compare import io  # noqa: E402
 from compare.metrics import METRIC_UNITS, curve_rms_pct, hic, metrics  # noqa: E402
 from compare.user_model import (CheckError, apply_mujoco, apply_pybullet, isolate_mujoco,  # noqa: E402
-                                isolate_pybullet, load_params, simulate_mujoco, simulate_pybullet)
+                                isolate_pybullet, load_params, prepare_whole_model, simulate_mujoco,
+                                simulate_pybullet, simulate_whole_mujoco)
 from engines import EngineError  # noqa: E402
 from engines.hertz import HertzEngine, peaks_gravity  # noqa: E402
 from scenes import G_MPS2, EngineSettings, SceneError, registry  # noqa: E402
@@ -162,6 +165,68 @@ class Checker:
                                       (False if tol is not None else pd.NA))})
         return {"rows": rows, "traces": traces, "fits": fits, "notes": notes}
 
+    def run_whole(self, head, stage: str = "whole_model") -> dict:
+        """The whole model dropped with the head leading (MuJoCo): graded like the isolated stages
+        against the Hertz law with the head's own mass (informational), plus the effective mass."""
+        wm = prepare_whole_model(head, self.dt, G_MPS2)
+        rows, traces, fits, notes, per = [], {}, [], list(wm.notes), []
+        hz = HertzEngine(contact_gravity=True)
+        for h in self.heights:
+            sc = reference_scene(self.subject, self.surface, h, head.mass_kg, self.dt)
+            k, v0 = sc.stiffness_N_per_m1p5, sc.v0_mps
+            tau = float(peaks_gravity(sc.mass_kg, k, v0, sc.gravity_mps2).pulse_width_s)
+            ref = hz.simulate(sc)
+            tr, eff = simulate_whole_mujoco(wm, h, G_MPS2, max(10 * tau, 0.1))
+            m, note = _safe_metrics(tr)
+            mh = metrics(ref)
+            if note:
+                notes.append(f"{stage} {h:g} m: {note}")
+            fit = force_law_fit(tr, sc.effective_modulus_Pa)
+            fit.update(height_m=h, stage=stage, max_tilt_deg=tr.info["max_tilt_deg"],
+                       curve_rms_pct=curve_rms_pct(tr, ref) if not note else math.nan)
+            fits.append(fit)
+            traces[h] = (tr, ref)
+            corr = _corridor(self.subject, self.surface, h)
+            for q in REPORTED:
+                mean, sd, table = corr.get(q, (math.nan, math.nan, ""))
+                lo, hi = (mean - sd, mean + sd) if not math.isnan(sd) else (math.nan, math.nan)
+                dep = (m[q] / mh[q] - 1) * 100 if mh[q] else math.nan
+                tol = self.tol.get(q)
+                rows.append({"stage": stage, "height_m": h, "metric": q, "unit": METRIC_UNITS[q], "model": m[q],
+                             "hertz": mh[q], "departure_pct": dep,
+                             "test_mean": mean, "corridor_low": lo, "corridor_high": hi,
+                             "corridor_source": table if not math.isnan(mean) else "",
+                             "inside_corridor": (bool(lo <= m[q] <= hi) if not math.isnan(lo) else pd.NA),
+                             "tol_pct": tol if tol is not None else math.nan,
+                             "pass": (bool(abs(dep) <= tol) if (tol is not None and math.isfinite(dep)) else
+                                      (False if tol is not None else pd.NA))})
+            me = eff["m_eff_kg"]
+            cands = {"head": wm.head_mass_kg, "whole model": wm.total_mass_kg}
+            if abs(wm.head_body_mass_kg - wm.head_mass_kg) > 1e-9 * wm.head_mass_kg:
+                cands[f"head body {wm.head_body!r}"] = wm.head_body_mass_kg
+            gov = (min(cands, key=lambda c: abs(math.log(me / cands[c]))) if (math.isfinite(me) and me > 0) else "")
+            pk_eff = (peaks_gravity(me, k, v0, sc.gravity_mps2) if gov else None)
+            a_eff = float(pk_eff.peak_accel_mps2) / G_MPS2 if pk_eff is not None else math.nan
+            per.append({"height_m": h, "v0_mps": v0, **{q: m[q] for q in REPORTED}, **eff,
+                        "governing_mass": gov, "governing_mass_kg": cands.get(gov, math.nan),
+                        "hertz_peak_accel_head_mass_g": mh["peak_accel_g"],
+                        "hertz_peak_accel_m_eff_g": a_eff,
+                        "hertz_peak_force_m_eff_N": float(pk_eff.peak_force_N) if pk_eff is not None else math.nan,
+                        "peak_accel_departure_vs_head_mass_pct": (m["peak_accel_g"] / mh["peak_accel_g"] - 1) * 100,
+                        "hertz_m_eff_vs_head_mass_pct": (a_eff / mh["peak_accel_g"] - 1) * 100})
+            if eff["other_geom_contact"]:
+                notes.append(f"{stage} {h:g} m: the head did not lead alone: {', '.join(eff['other_geoms'])} touched "
+                             "the plane during the head's contact")
+            if not eff["head_separated"]:
+                notes.append(f"{stage} {h:g} m: the head was still on the plane at the end of the simulated "
+                             f"{eff['pulse_end_ms']:.0f} ms; m_eff is over that window (the loading-phase m_eff, to "
+                             f"the head's stop at {eff['head_stop_ms']:.1f} ms, is {eff['m_eff_loading_kg']:.4g} kg)")
+        info = {"model": str(head.model_path), "head_body": wm.head_body, "root_body": wm.root_body,
+                "head_geoms": [r["name"] for r in head.records], "rotation_deg": wm.rotation_deg, "gap_m": wm.gap_m,
+                "head_mass_kg": wm.head_mass_kg, "head_body_mass_kg": wm.head_body_mass_kg,
+                "total_mass_kg": wm.total_mass_kg, "per_height": per}
+        return {"rows": rows, "traces": traces, "fits": fits, "notes": notes, "whole": info}
+
 
 def _figures(out: Path, runs: dict, head_name: str) -> list[str]:
     import matplotlib
@@ -172,7 +237,7 @@ def _figures(out: Path, runs: dict, head_name: str) -> list[str]:
     n = max(len(heights), 1)
     fig, axs = plt.subplots(1, n, figsize=(4.2 * n, 3.5), squeeze=False)
     fig2, axs2 = plt.subplots(1, n, figsize=(4.2 * n, 3.5), squeeze=False)
-    styles = {"as_given": "--", "applied": ":"}
+    styles = {"as_given": "--", "applied": ":", "whole_model": "-."}
     for i, h in enumerate(heights):
         ref = next(r["traces"][h][1] for r in runs.values() if h in r["traces"])
         axs[0, i].plot(ref.t_s * 1e3, ref.a_mps2 / G_MPS2, color=ENGINE_COLOURS["hertz"], label="Hertz (infant law)")
@@ -182,7 +247,8 @@ def _figures(out: Path, runs: dict, head_name: str) -> list[str]:
                 continue
             tr = r["traces"][h][0]
             sel = (tr.t_s > -1e-3) & (tr.t_s < max(ref.t_s[-1] * 1.5, 0.0) + 5e-3)
-            col = ENGINE_COLOURS.get(tr.engine) if stage == "as_given" else "tab:green"
+            col = (ENGINE_COLOURS.get(tr.engine) if stage == "as_given" else
+                   "tab:purple" if stage == "whole_model" else "tab:green")
             clipped = tr.force_N[sel].max() > CLIP_FACTOR * ref.force_N.max()
             lab = f"{head_name} {stage}" + (f" (clipped at {CLIP_FACTOR:g}x Hertz peak)" if clipped else "")
             axs[0, i].plot(tr.t_s[sel] * 1e3, tr.a_mps2[sel] / G_MPS2, styles.get(stage, "-."), color=col, label=lab)
@@ -209,11 +275,15 @@ def _fmt(v) -> str:
 def check(model_path, subject: str, body: str | None = None, geom: str | None = None, engine: str = "mujoco",
           heights_m=DEFAULT_HEIGHTS_M, surface: str = "aluminium", apply: str | None = None,
           out: str | Path = "results/check_model", tol_pct: float = 5.0, hic_tol_pct: float = 10.0,
-          timestep_s: float | None = None, mass_kg: float | None = None) -> dict:
+          timestep_s: float | None = None, mass_kg: float | None = None, whole_model: bool = False) -> dict:
     """Run the check and write every output; returns the JSON record (``passed`` is the verdict
-    of the last stage: the patched model when ``apply`` is given)."""
+    of the last isolated-head stage: the patched model when ``apply`` is given; the
+    ``whole_model`` stage is informational and never changes it)."""
     if engine not in ("mujoco", "pybullet"):
         raise CheckError(f"check_model: --engine {engine!r}; valid: mujoco, pybullet")
+    if whole_model and engine != "mujoco":
+        raise CheckError("check_model: --whole-model is MuJoCo only (it drops the whole MJCF through MjSpec); "
+                         "use --engine mujoco")
     try:
         subject_c = registry.canonical_subject(subject)
         registry.surface(surface)
@@ -236,6 +306,7 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
     geo = head.geometry()
     subj_head = registry.subject(subject_c)
     runs = {"as_given": ck.run(head, "as_given")}
+    runs_head = {"as_given": head}
     applied = None
     if params is not None:
         stem = Path(model_path).stem
@@ -244,6 +315,7 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
             applied = apply_mujoco(head, params, patched)
             head2 = ck.isolate(patched, body, geom, mass_kg)
             runs["applied"] = ck.run(head2, "applied")
+            runs_head["applied"] = head2
         else:
             patched = out / f"{stem}_patched.urdf"
             applied = apply_pybullet(head, params, patched, heights)
@@ -256,9 +328,13 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
             io.write_json(out / f"{stem}_changeDynamics.json", applied["changeDynamics_per_height"])
             head2 = ck.isolate(patched, body, geom, mass_kg)
             runs["applied"] = ck.run(head2, "applied")
+    last = list(runs)[-1]
+    whole = None
+    if whole_model:   # with --apply: the patched model, its head geoms as the applied stage has them
+        runs["whole_model"] = ck.run_whole(runs_head.get(last, head), "whole_model")
+        whole = runs["whole_model"]["whole"]
     rows = pd.DataFrame([r for run in runs.values() for r in run["rows"]])
     fits = pd.DataFrame([f for run in runs.values() for f in run["fits"]])
-    last = list(runs)[-1]
     graded = rows[(rows.stage == last) & rows.metric.isin(GRADED)]
     passed = bool(graded["pass"].astype(bool).all())
     figs = _figures(out, runs, head.name)
@@ -287,6 +363,7 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
         "force_law_fits": fits.to_dict("records"),
         "notes": head.notes + [n for run in runs.values() for n in run["notes"]],
         "applied": applied, "figures": figs,
+        "whole_model": whole,
         "files": {"csv": str(out / "check.csv"), "json": str(out / "check.json"), "report": str(out / "report.md")},
     }
     io.write_csv(out / "check.csv", rows)
@@ -338,11 +415,14 @@ def report_md(rec: dict, rows: pd.DataFrame, fits: pd.DataFrame) -> str:
     L += [md_table(fits[cols]), ""]
     for stage in rows.stage.unique():
         d = rows[rows.stage == stage]
-        L += [f"## Pass/fail: {stage}", "",
+        L += [f"## Pass/fail: {stage}" + (" (informational: not part of the verdict)" if stage == "whole_model" else ""),
+              "",
               md_table(d[["height_m", "metric", "unit", "model", "hertz", "departure_pct", "tol_pct", "pass",
                           "test_mean", "corridor_low", "corridor_high", "inside_corridor", "corridor_source"]]), ""]
     L += ["Corridors are the infant test mean +- 1 SD (data/infant_drop_tests.csv, all directions; aluminium only); "
           "empty where the paper gives no SD or no test at that height.", ""]
+    if rec.get("whole_model"):
+        L += whole_model_md(rec["whole_model"], rec)
     if rec.get("applied"):
         a = rec["applied"]
         L += ["## Applied parameters", "", f"Patched model: `{Path(a['file']).name}` (re-checked above as `applied`).", "",
@@ -351,6 +431,51 @@ def report_md(rec: dict, rows: pd.DataFrame, fits: pd.DataFrame) -> str:
         L += ["## Notes", "", *(f"- {n}" for n in rec["notes"]), ""]
     L += ["![acceleration](figures/check_accel.png)", "", "![force-compression](figures/check_force_compression.png)", ""]
     return "\n".join(L) + "\n"
+
+
+def whole_model_md(w: dict, rec: dict) -> list[str]:
+    """The report section of the whole-model stage."""
+    from compare.report import md_table
+    per = pd.DataFrame(w["per_height"])
+    L = ["## Whole model, head leading", "",
+         f"The whole model (`{Path(w['model']).name}`, root body `{w['root_body']}`, all joints with their damping, "
+         "stiffness and limits, actuators passive) turned rigidly about its centre of mass in the reference pose "
+         f"qpos0 by {w['rotation_deg']:.4g} deg (the minimal rotation that points the direction from its centre of "
+         "mass to the head's centre straight down), its head's lowest point "
+         f"{w['gap_m'] * 1e3:g} mm above the same plane as the isolated drop, every part falling at the speed that "
+         "brings the head down at v0 = sqrt(2 g h); internal joints start at rest.", "",
+         f"- Measured motion: the head's centre (its COM point) on body `{w['head_body']}`, the body that owns the "
+         f"head geoms ({', '.join(w['head_geoms'])}); acceleration = d(vz)/dt + g of that point (a head "
+         "accelerometer), force = the plane's normal force on the head geoms alone. Compression = that point's "
+         "drop below its touchdown height.",
+         f"- Masses: isolated head {w['head_mass_kg']:.4g} kg; body `{w['head_body']}` {w['head_body_mass_kg']:.4g} kg; "
+         f"whole model {w['total_mass_kg']:.4g} kg.",
+         "- Effective mass at the contact: m_eff = (contact impulse, integral of F dt over the head's force pulse) / "
+         "(the head's upward velocity change over it with gravity's share g t taken out); the isolated head gives "
+         "m_eff = its own mass. `m_eff_loading_kg` is the same up to the head's stop (vertical velocity 0). "
+         "The governing mass is the candidate mass m_eff is closest to (by ratio). Check of the force measurement: "
+         "`momentum_mass_kg` = impulse / (the whole model's COM velocity change + g t) equals the whole model's mass "
+         "when only the head touches. m_eff < whole-model mass exactly when the head's velocity changes more than "
+         "the COM's (the body behind the head is still moving down onto it); a body rebounding off a head that stays "
+         "down would give m_eff above it.",
+         "- Grading: the Hertz law with the isolated head's own mass (the certification protocol); this stage is "
+         f"**informational and does not change the verdict** ({rec['verdict_stage']}). `hertz_peak_accel_m_eff_g` is "
+         "the Hertz peak acceleration with m_eff instead (same k, v0), to show what the whole model's mass changes.", ""]
+    cols = ["height_m", "peak_accel_g", "pulse_width_ms", "max_compression_mm", "hic15", "peak_force_N", "m_eff_kg",
+            "m_eff_loading_kg", "head_mass_kg", "total_mass_kg", "governing_mass", "other_geom_contact"]
+    L += [md_table(per[cols]), ""]
+    cols2 = ["height_m", "hertz_peak_accel_head_mass_g", "peak_accel_departure_vs_head_mass_pct",
+             "hertz_peak_accel_m_eff_g", "hertz_m_eff_vs_head_mass_pct", "impulse_Ns", "delta_v_mps",
+             "delta_v_com_mps", "momentum_mass_kg", "head_separated", "pulse_end_ms"]
+    L += [md_table(per[cols2]), ""]
+    for r in w["per_height"]:
+        gov = r["governing_mass"] or "undetermined (no velocity change)"
+        L.append(f"- {r['height_m']:g} m: m_eff = {_fmt(r['m_eff_kg'])} kg, so **the {gov} mass governs** "
+                 f"({_fmt(r['governing_mass_kg'])} kg)"
+                 + ("; another geom touched the plane during the head's contact: " + ", ".join(r["other_geoms"])
+                    + " (the head did not lead alone)" if r["other_geom_contact"] else
+                    "; no other geom touched the plane during the head's contact") + ".")
+    return L + [""]
 
 
 def _heights(s: str) -> list[float]:
@@ -376,11 +501,13 @@ def main(argv=None) -> int:
     ap.add_argument("--hic-tol-pct", type=float, default=10.0, help="tolerance on HIC15, %%")
     ap.add_argument("--timestep", type=float, help="s; default: the --apply JSON's, else 1e-4")
     ap.add_argument("--mass", type=float, help="head mass, kg, where the model gives the head none of its own")
+    ap.add_argument("--whole-model", action="store_true",
+                    help="also drop the whole model with the head leading (MuJoCo only; informational stage)")
     a = ap.parse_args(argv)
     try:
         rec = check(a.model, a.subject, body=a.body, geom=a.geom, engine=a.engine, heights_m=_heights(a.heights),
                     surface=a.surface, apply=a.apply, out=a.out, tol_pct=a.tol_pct, hic_tol_pct=a.hic_tol_pct,
-                    timestep_s=a.timestep, mass_kg=a.mass)
+                    timestep_s=a.timestep, mass_kg=a.mass, whole_model=a.whole_model)
     except CheckError as e:
         print(str(e), file=sys.stderr)
         return 2
@@ -392,6 +519,10 @@ def main(argv=None) -> int:
     for _, r in d.iterrows():
         print(f"{r.stage:>9} {r.height_m:5.2f} m {r.metric:>20}: {r.model:10.4g} vs Hertz {r.hertz:10.4g} "
               f"({r.departure_pct:+8.2f} %, tol {r.tol_pct:g} %) {'PASS' if r['pass'] else 'FAIL'}")
+    for r in (rec.get("whole_model") or {}).get("per_height", []):
+        print(f"whole_model {r['height_m']:5.2f} m: peak {r['peak_accel_g']:.4g} g, m_eff {r['m_eff_kg']:.4g} kg "
+              f"(head {r['head_mass_kg']:.4g} kg, whole model {r['total_mass_kg']:.4g} kg): the "
+              f"{r['governing_mass'] or '?'} mass governs (informational)")
     print(f"check_model: {'PASS' if rec['passed'] else 'FAIL'}; report {Path(a.out) / 'report.md'}")
     return 0 if rec["passed"] else 1
 

@@ -684,6 +684,7 @@ class WholeModel:
     head_body_id: int
     head_body: str
     root_body: str
+    root_id: int
     head_geoms: list[int]
     floor_id: int
     qpos_start: np.ndarray          # head-leading pose, lowest head point at z = gap
@@ -792,7 +793,7 @@ def prepare_whole_model(head: IsolatedHead, timestep_s: float, gravity_mps2: flo
     qpos[qa + 3:qa + 7] = _mat_to_quat(R @ d.xmat[root].reshape(3, 3))
     floor_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, WHOLE_MODEL_FLOOR)
     gids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n) for n in head_names]
-    return WholeModel(m, bid, bname, root_name, gids, floor_id, qpos, va, np.asarray(head.ipos, float).copy(),
+    return WholeModel(m, bid, bname, root_name, root, gids, floor_id, qpos, va, np.asarray(head.ipos, float).copy(),
                       head.mass_kg, float(m.body_mass[bid]), float(m.body_subtreemass[root]), rot_deg, gap_m, notes)
 
 
@@ -821,7 +822,7 @@ def simulate_whole_mujoco(wm: WholeModel, height_m: float, gravity_mps2: float, 
     fl = wm.floor_id
     t_gap = (math.sqrt(v2 + 2 * g * wm.gap_m) - math.sqrt(v2)) / g
     n_max = int(math.ceil((t_gap + duration_s) / dt)) + 1
-    t, z, vz, F, Fo = (np.zeros(n_max) for _ in range(5))
+    t, z, vz, F, Fo, tilt, vc = (np.zeros(n_max) for _ in range(7))
     jacp = np.zeros((3, m.nv))
     f6 = np.zeros(6)
     other: dict[str, float] = {}
@@ -835,7 +836,11 @@ def simulate_whole_mujoco(wm: WholeModel, height_m: float, gravity_mps2: float, 
         mujoco.mj_jac(m, d, jacp, None, p, wm.head_body_id)
         t[i], z[i], vz[i] = d.time, p[2], float(jacp[2] @ d.qvel)
         if z_touch is None:
-            z_touch = z[0] - wm.gap_m
+            z_touch, q0 = z[0] - wm.gap_m, d.xquat[wm.head_body_id].copy()
+        tilt[i] = _tilt_deg(d.xquat[wm.head_body_id], q0)
+        mujoco.mj_comVel(m, d)
+        mujoco.mj_subtreeVel(m, d)
+        vc[i] = d.subtree_linvel[wm.root_id, 2]
         mujoco.mj_step(m, d)
         f, fo = 0.0, 0.0
         for c in range(d.ncon):
@@ -860,7 +865,7 @@ def simulate_whole_mujoco(wm: WholeModel, height_m: float, gravity_mps2: float, 
         if left_at is not None and i >= left_at + _STEPS_AFTER_REBOUND:
             n_used = i + 1
             break
-    t, z, vz, F, Fo = t[:n_used], z[:n_used], vz[:n_used], F[:n_used], Fo[:n_used]
+    t, z, vz, F, Fo, tilt, vc = (a_[:n_used] for a_ in (t, z, vz, F, Fo, tilt, vc))
     x = z_touch - z
     a = np.zeros_like(t)
     a[:-1] = np.diff(vz) / dt + g         # forward difference: the force at state i changes v_i to v_i+1
@@ -878,6 +883,7 @@ def simulate_whole_mujoco(wm: WholeModel, height_m: float, gravity_mps2: float, 
     impulse = float(np.sum(F[j0:j1]) * dt)
     dv = float(vz[j1] - vz[j0]) + g * (t[j1] - t[j0])     # gravity's share taken out: the accelerometer's change
     m_eff = impulse / dv if dv > 0 else math.nan
+    dv_com = float(vc[j1] - vc[j0]) + g * (t[j1] - t[j0])
     # loading phase: from the first contact force to the head's stop (its vertical velocity first >= 0)
     up = np.flatnonzero(vz[j0:] >= 0)
     js = j0 + int(up[0]) if len(up) else j1
@@ -888,6 +894,8 @@ def simulate_whole_mujoco(wm: WholeModel, height_m: float, gravity_mps2: float, 
     during = [tt for tt in other_t if t_lo <= tt <= t_hi]
     eff = {"m_eff_kg": m_eff, "impulse_Ns": impulse, "delta_v_mps": dv, "pulse_start_ms": (t_lo - t_c) * 1e3,
            "pulse_end_ms": (t_hi - t_c) * 1e3, "head_separated": separated,
+           "delta_v_com_mps": dv_com,
+           "momentum_mass_kg": impulse / dv_com if dv_com > 0 else math.nan,
            "m_eff_loading_kg": m_eff_l, "impulse_loading_Ns": imp_l, "delta_v_loading_mps": dv_l,
            "head_stop_ms": (t[js] - t_c) * 1e3,
            "other_geom_contact": bool(during), "other_geoms": sorted(other),
@@ -896,7 +904,7 @@ def simulate_whole_mujoco(wm: WholeModel, height_m: float, gravity_mps2: float, 
            "head_mass_kg": wm.head_mass_kg, "head_body_mass_kg": wm.head_body_mass_kg,
            "total_mass_kg": wm.total_mass_kg}
     info = {"engine": "mujoco", "mujoco_version": mujoco.__version__, "timestep_s": dt, "gap_m": wm.gap_m,
-            "v0_mps": v0, "z_touch_m": float(z_touch), "max_tilt_deg": math.nan, "rebounded": left_at is not None,
+            "v0_mps": v0, "z_touch_m": float(z_touch), "max_tilt_deg": float(tilt.max()), "rebounded": left_at is not None,
             "protocol": "whole model, head leading", "measured_body": wm.head_body,
             "force": "sum of mj_contactForce normal over head-plane contacts (vertical component)",
             "acceleration": "d(vz)/dt + g of the head's COM point on its body (forward difference of mj_jac qvel)"}
