@@ -457,7 +457,9 @@ def whole_model_md(w: dict, rec: dict) -> list[str]:
          "`momentum_mass_kg` = impulse / (the whole model's COM velocity change + g t) equals the whole model's mass "
          "when only the head touches. m_eff < whole-model mass exactly when the head's velocity changes more than "
          "the COM's (the body behind the head is still moving down onto it); a body rebounding off a head that stays "
-         "down would give m_eff above it.",
+         "down would give m_eff above it. `mass_at_peak_force_kg` = F / a at the force peak: the mass behind the "
+         "head at that instant (it sets the peak acceleration, and is below m_eff when the rest of the body joins "
+         "in only later in the pulse).",
          "- Grading: the Hertz law with the isolated head's own mass (the certification protocol); this stage is "
          f"**informational and does not change the verdict** ({rec['verdict_stage']}). `hertz_peak_accel_m_eff_g` is "
          "the Hertz peak acceleration with m_eff instead (same k, v0), to show what the whole model's mass changes.", ""]
@@ -466,7 +468,7 @@ def whole_model_md(w: dict, rec: dict) -> list[str]:
     L += [md_table(per[cols]), ""]
     cols2 = ["height_m", "hertz_peak_accel_head_mass_g", "peak_accel_departure_vs_head_mass_pct",
              "hertz_peak_accel_m_eff_g", "hertz_m_eff_vs_head_mass_pct", "impulse_Ns", "delta_v_mps",
-             "delta_v_com_mps", "momentum_mass_kg", "head_separated", "pulse_end_ms"]
+             "delta_v_com_mps", "momentum_mass_kg", "mass_at_peak_force_kg", "head_separated", "pulse_end_ms"]
     L += [md_table(per[cols2]), ""]
     for r in w["per_height"]:
         gov = r["governing_mass"] or "undetermined (no velocity change)"

@@ -890,11 +890,13 @@ def simulate_whole_mujoco(wm: WholeModel, height_m: float, gravity_mps2: float, 
     imp_l = float(np.sum(F[j0:js]) * dt)
     dv_l = float(vz[js] - vz[j0]) + g * (t[js] - t[j0])
     m_eff_l = imp_l / dv_l if dv_l > 0 else math.nan
+    ipk = int(np.argmax(F))
+    m_pk = float(F[ipk] / a[ipk]) if a[ipk] > 0 else math.nan   # F / a at the force peak (instantaneous)
     t_lo, t_hi = t[j0], t[j1]
     during = [tt for tt in other_t if t_lo <= tt <= t_hi]
     eff = {"m_eff_kg": m_eff, "impulse_Ns": impulse, "delta_v_mps": dv, "pulse_start_ms": (t_lo - t_c) * 1e3,
            "pulse_end_ms": (t_hi - t_c) * 1e3, "head_separated": separated,
-           "delta_v_com_mps": dv_com,
+           "delta_v_com_mps": dv_com, "mass_at_peak_force_kg": m_pk,
            "momentum_mass_kg": impulse / dv_com if dv_com > 0 else math.nan,
            "m_eff_loading_kg": m_eff_l, "impulse_loading_Ns": imp_l, "delta_v_loading_mps": dv_l,
            "head_stop_ms": (t[js] - t_c) * 1e3,

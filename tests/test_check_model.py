@@ -218,3 +218,41 @@ def test_apply_and_engine_mismatches_are_bad_input(tmp_path, mujoco_params, caps
     rc, err = _run_bad(capsys, [str(HUMANOID_MJCF), "--engine", "pybullet", "--body", "torso", "--subject", "9mo",
                                 "--out", out])
     assert rc == 2 and len(err) == 1 and "--engine mujoco" in err[0]
+
+
+def test_whole_model_head_leading_effective_mass(tmp_path):
+    import mujoco
+    out = tmp_path / "wm"
+    rc = cm.main([str(HUMANOID_MJCF), "--geom", "head", "--whole-model", "--subject", "9mo", "--heights", "0.3",
+                  "--out", str(out)])
+    assert rc in (0, 1)
+    rows = pd.read_csv(out / "check.csv")
+    rec = json.loads((out / "check.json").read_text())
+    wm = rows[rows.stage == "whole_model"]
+    assert set(wm.metric) >= set(cm.GRADED) and set(wm.height_m) == {0.3}
+    # informational: the verdict is the isolated head's as-given stage
+    assert rec["verdict_stage"] == "as_given"
+    iso = rows[(rows.stage == "as_given") & rows.metric.isin(cm.GRADED)]
+    assert rec["passed"] == bool(iso["pass"].astype(bool).all())
+    w = rec["whole_model"]
+    assert w["head_body"] == "torso" and w["root_body"] == "torso"     # the head geom belongs to the torso body
+    m_total = float(mujoco.MjModel.from_xml_path(str(HUMANOID_MJCF)).body_subtreemass[1])
+    assert w["total_mass_kg"] == pytest.approx(m_total) and w["head_mass_kg"] == pytest.approx(rec["head_mass_kg"])
+    (r,) = w["per_height"]
+    # the impulse balances the whole model's momentum change (only the head touched): the force is measured right
+    assert not r["other_geom_contact"]
+    assert r["momentum_mass_kg"] == pytest.approx(m_total, rel=1e-3)
+    # m_eff between the head's own mass and the whole mass: the head's velocity changed more than the COM's
+    assert math.isfinite(r["m_eff_kg"]) and rec["head_mass_kg"] < r["m_eff_kg"] < m_total
+    assert r["delta_v_mps"] > r["delta_v_com_mps"]
+    assert r["governing_mass"] == "whole model"
+    assert r["hertz_peak_accel_m_eff_g"] < r["hertz_peak_accel_head_mass_g"]
+    txt = (out / "report.md").read_text()
+    assert "## Whole model, head leading" in txt and "the whole model mass governs" in txt
+    assert "does not change the verdict" in txt and "had no free joint; one was added" in txt
+
+
+def test_whole_model_is_mujoco_only(tmp_path, capsys):
+    rc, err = _run_bad(capsys, [str(HUMANOID_URDF), "--engine", "pybullet", "--body", "neck", "--subject", "9mo",
+                                "--whole-model", "--out", str(tmp_path / "o")])
+    assert rc == 2 and len(err) == 1 and "--whole-model is MuJoCo only" in err[0]
