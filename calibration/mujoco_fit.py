@@ -33,7 +33,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 from typing import Any, Sequence
 
 import mujoco
@@ -44,7 +44,7 @@ from scipy import optimize
 from compare.metrics import curve_rms_pct, metrics
 from engines.base import EngineError
 from engines.hertz import HertzEngine, peaks_gravity
-from engines.mujoco_drop import DMAX, MujocoEngine, hertz_start_params, impedance
+from engines.mujoco_drop import MujocoEngine, hertz_start_params, impedance
 from scenes import DropScene
 
 DEFAULT_HEIGHTS_M = (0.15, 0.3, 0.6, 1.0, 2.0)

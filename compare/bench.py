@@ -24,7 +24,6 @@ Timings are medians on a possibly noisy machine: they are reported, never assert
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import platform
 import subprocess

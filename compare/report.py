@@ -122,7 +122,7 @@ def computed_inconsistencies(rep: pd.DataFrame, mb: pd.DataFrame) -> pd.DataFram
     k_er = n.stiffness_N_per_m1p5
     a15 = rep[(rep.scenario == "neonate_aluminium_15cm") & (rep.quantity == "peak_accel_g") & (rep.table == "Table 5")].iloc[0]
     km_tab = (a15.paper_model * G_MPS2 / (1.25 * 2 * G_MPS2 * 0.15) ** 0.6) ** 2.5
-    rows.append(("neonate_k", f"stated k = 0.129e6 N/m^1.5 (Results 2)",
+    rows.append(("neonate_k", "stated k = 0.129e6 N/m^1.5 (Results 2)",
                  f"Eq. 2 with E 0.464 MPa, R 0.0514 m, nu 0.46 on aluminium gives k = {k_er:.4g} ({(k_er / 0.129e6 - 1) * 100:+.1f} %); "
                  f"the Table 5 neonate estimate 35.13 g implies k/m = {km_tab:.4g} s^-2, i.e. k = {km_tab * 0.534:.4g} with m 0.534 kg"))
     r = mb.set_index(["group", "reading"])

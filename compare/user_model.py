@@ -23,7 +23,6 @@ Compression ``x`` is the vertical displacement of the body below its touchdown h
 """
 from __future__ import annotations
 
-import json
 import math
 import os
 import xml.etree.ElementTree as ET
@@ -369,7 +368,6 @@ def simulate_mujoco(head: IsolatedHead, height_m: float, timestep_s: float, grav
 def apply_mujoco(head: IsolatedHead, params: dict, out_path: Path) -> dict:
     """Patch the exported MuJoCo contact (solref rescaled S' = S m/m', solimp, condim) into the
     head geoms of the user's model, priority above every other geom, margin/gap 0; write it."""
-    mujoco = _mj()
     spec, model = load_mujoco_spec(head.model_path)
     S, D = (float(v) for v in params["solref"])
     m_cal = float(params.get("mass_scaling", {}).get("holds_for_mass_kg", params.get("mass_kg")))
@@ -463,7 +461,7 @@ def isolate_pybullet(path, body: str | None = None, geom: str | None = None, mas
     shapes: list[Shape] = []
     recs = []
     for k, s in enumerate(shapes_raw):
-        gtype, dims, fname, lpos, lorn = s[2], s[3], s[4], s[5], s[6]
+        gtype, dims, lpos, lorn = s[2], s[3], s[5], s[6]
         if gtype not in _PB_KIND or gtype == 5:
             raise CheckError(f"check_model: link {body!r} has a collision shape of PyBullet type {gtype} "
                              f"({'mesh' if gtype == 5 else 'unsupported'}); PyBullet heads must be sphere, box, "
