@@ -307,6 +307,18 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
     subj_head = registry.subject(subject_c)
     runs = {"as_given": ck.run(head, "as_given")}
     runs_head = {"as_given": head}
+    dt_model = head.options.get("timestep")
+    if dt_model:
+        scenes = [reference_scene(subject_c, ck.surface, h, head.mass_kg, dt) for h in heights]
+        pulse_s = min(float(peaks_gravity(s.mass_kg, s.stiffness_N_per_m1p5, s.v0_mps, s.gravity_mps2).pulse_width_s)
+                      for s in scenes)
+        if pulse_s / float(dt_model) < MIN_STEPS_PER_PULSE:
+            head.notes.append(
+                f"the model's own timestep {float(dt_model):g} s gives only {pulse_s / float(dt_model):.1f} steps over "
+                f"the shortest Hertz pulse here ({pulse_s * 1e3:.2f} ms); at least {MIN_STEPS_PER_PULSE} are needed, so "
+                f"at its own timestep no contact parameters can reproduce the infant pulse. This check ran at "
+                f"{dt:g} s; set the model's timestep <= {pulse_s / MIN_STEPS_PER_PULSE:.2g} s"
+                + (" (the patched model written with --apply has it)" if params is not None and engine == "mujoco" else ""))
     applied = None
     if params is not None:
         stem = Path(model_path).stem

@@ -381,6 +381,10 @@ def apply_mujoco(head: IsolatedHead, params: dict, out_path: Path) -> dict:
         # unnamed geom: the n-th geom of the spec (the compiler keeps the spec's order)
         g = spec.geom(rec["name"]) if rec["named"] else spec.geoms[rec["id"]]
         g.solref, g.solimp, g.condim, g.priority, g.margin, g.gap = solref, solimp, condim, priority, 0.0, 0.0
+    # the exported contact holds only at the timestep it was tuned at: the patched model gets it
+    dt_model, dt_tuned = float(spec.option.timestep), params.get("timestep_s")
+    if dt_tuned is not None and not math.isclose(dt_model, float(dt_tuned), rel_tol=1e-9):
+        spec.option.timestep = float(dt_tuned)
     base = head.model_path.resolve().parent
     for attr in ("meshdir", "texturedir"):
         cur = getattr(spec, attr) or ""
@@ -392,12 +396,14 @@ def apply_mujoco(head: IsolatedHead, params: dict, out_path: Path) -> dict:
         raise CheckError(f"check_model: could not write the patched model: {_one_line(e)}") from None
     comment = (f"<!-- patched by compare/check_model.py: geoms {', '.join(names)} get solref {solref} "
                f"(exported {params['solref']} for {m_cal:g} kg, S' = S m/m' with m' = {head.mass_kg:.6g} kg), "
-               f"solimp {solimp}, condim {condim}, priority {priority}, margin 0, gap 0 -->\n")
+               f"solimp {solimp}, condim {condim}, priority {priority}, margin 0, gap 0; option timestep "
+               f"{dt_model:g} -> {float(spec.option.timestep):g} s (the contact holds only at the tuned timestep) -->\n")
     write_text(out_path, comment + xml)
     return {"file": str(out_path), "geoms": names, "solref": solref, "solimp": solimp, "condim": condim,
             "priority": priority, "margin": 0.0, "gap": 0.0, "exported_solref": list(params["solref"]),
             "exported_mass_kg": m_cal, "mass_rule": "S' = S m/m', D' = D m/m'",
-            "exported_timestep_s": params.get("timestep_s")}
+            "exported_timestep_s": params.get("timestep_s"), "model_timestep_s": dt_model,
+            "patched_timestep_s": float(spec.option.timestep)}
 
 
 # ---------------------------------------------------------------------------------------

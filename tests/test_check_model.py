@@ -69,6 +69,10 @@ def test_mjcf_head_geom_fails_as_given_and_passes_after_apply(tmp_path, mujoco_p
     m = mujoco.MjModel.from_xml_path(str(patched))
     g = m.geom("head")
     assert g.solref[0] == pytest.approx(S, rel=1e-5) and int(g.priority[0]) >= 1 and int(g.condim[0]) == 1
+    # the contact holds only at its tuned timestep: the patched model carries it, and the report says
+    # the model's own 0.002 s cannot resolve the pulse
+    assert m.opt.timestep == pytest.approx(p["timestep_s"]) and rec["model_timestep_s"] == pytest.approx(0.002)
+    assert any("own timestep 0.002 s gives only" in n for n in rec["notes"])
     assert (out / "report.md").read_text().count("PASS") >= 1
     assert (out / "figures" / "check_accel.png").stat().st_size > 0
     assert (out / "figures" / "check_force_compression.png").stat().st_size > 0
