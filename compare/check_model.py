@@ -40,14 +40,14 @@ from compare.user_model import (CheckError, apply_mujoco, apply_pybullet, isolat
                                 isolate_pybullet, load_params, prepare_whole_model, simulate_mujoco,
                                 simulate_pybullet, simulate_whole_mujoco)
 from engines import EngineError  # noqa: E402
-from engines.hertz import HertzEngine, peaks_gravity  # noqa: E402
+from engines.base import MIN_STEPS_PER_PULSE  # noqa: E402
+from engines.hertz import HertzEngine, peaks_gravity, pulse_and_compression  # noqa: E402
 from scenes import G_MPS2, EngineSettings, SceneError, registry  # noqa: E402
 
 DEFAULT_HEIGHTS_M = (0.15, 0.30)
 DEFAULT_TIMESTEP_S = 1e-4
 GRADED = ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "hic15")
 REPORTED = GRADED + ("time_to_peak_ms", "peak_force_N")
-MIN_STEPS_PER_PULSE = 20
 CLIP_FACTOR = 3.0   # figures: y-range capped at this multiple of the Hertz peak
 
 
@@ -132,7 +132,7 @@ class Checker:
         hz = HertzEngine(contact_gravity=True)
         for h in self.heights:
             sc = reference_scene(self.subject, self.surface, h, head.mass_kg, self.dt)
-            tau = float(peaks_gravity(sc.mass_kg, sc.stiffness_N_per_m1p5, sc.v0_mps, sc.gravity_mps2).pulse_width_s)
+            tau, _ = pulse_and_compression(sc.mass_kg, sc.stiffness_N_per_m1p5, sc.v0_mps, sc.gravity_mps2)
             if tau / self.dt < MIN_STEPS_PER_PULSE:
                 raise CheckError(f"check_model: --timestep {self.dt:g} s gives {tau / self.dt:.1f} steps over the "
                                  f"{tau * 1e3:.2f} ms Hertz pulse at {h:g} m; use --timestep {tau / MIN_STEPS_PER_PULSE:.2g} "
@@ -140,30 +140,36 @@ class Checker:
             ref = hz.simulate(sc)
             override = contact_override(h) if callable(contact_override) else contact_override
             tr = self.simulate(head, h, tau, override)
-            m, note = _safe_metrics(tr)
-            mh = metrics(ref)
-            if note:
-                notes.append(f"{stage} {h:g} m: {note}")
-            fit = force_law_fit(tr, sc.effective_modulus_Pa)
-            fit.update(height_m=h, stage=stage, max_tilt_deg=tr.info["max_tilt_deg"],
-                       curve_rms_pct=curve_rms_pct(tr, ref) if not note else math.nan)
-            fits.append(fit)
-            traces[h] = (tr, ref)
-            corr = _corridor(self.subject, self.surface, h)
-            for q in REPORTED:
-                mean, sd, table = corr.get(q, (math.nan, math.nan, ""))
-                lo, hi = (mean - sd, mean + sd) if not math.isnan(sd) else (math.nan, math.nan)
-                dep = (m[q] / mh[q] - 1) * 100 if mh[q] else math.nan
-                tol = self.tol.get(q)
-                rows.append({"stage": stage, "height_m": h, "metric": q, "unit": METRIC_UNITS[q], "model": m[q],
-                             "hertz": mh[q], "departure_pct": dep,
-                             "test_mean": mean, "corridor_low": lo, "corridor_high": hi,
-                             "corridor_source": table if not math.isnan(mean) else "",
-                             "inside_corridor": (bool(lo <= m[q] <= hi) if not math.isnan(lo) else pd.NA),
-                             "tol_pct": tol if tol is not None else math.nan,
-                             "pass": (bool(abs(dep) <= tol) if (tol is not None and math.isfinite(dep)) else
-                                      (False if tol is not None else pd.NA))})
+            self._grade(stage, h, sc, tr, ref, rows, traces, fits, notes)
         return {"rows": rows, "traces": traces, "fits": fits, "notes": notes}
+
+    def _grade(self, stage, h, sc, tr, ref, rows, traces, fits, notes) -> tuple[dict, dict]:
+        """Metrics of one drop against Hertz and the corridors: appends the tidy rows, the force-law
+        fit, the traces and any note; returns (model metrics, Hertz metrics)."""
+        m, note = _safe_metrics(tr)
+        mh = metrics(ref)
+        if note:
+            notes.append(f"{stage} {h:g} m: {note}")
+        fit = force_law_fit(tr, sc.effective_modulus_Pa)
+        fit.update(height_m=h, stage=stage, max_tilt_deg=tr.info["max_tilt_deg"],
+                   curve_rms_pct=curve_rms_pct(tr, ref) if not note else math.nan)
+        fits.append(fit)
+        traces[h] = (tr, ref)
+        corr = _corridor(self.subject, self.surface, h)
+        for q in REPORTED:
+            mean, sd, table = corr.get(q, (math.nan, math.nan, ""))
+            lo, hi = (mean - sd, mean + sd) if not math.isnan(sd) else (math.nan, math.nan)
+            dep = (m[q] / mh[q] - 1) * 100 if mh[q] else math.nan
+            tol = self.tol.get(q)
+            rows.append({"stage": stage, "height_m": h, "metric": q, "unit": METRIC_UNITS[q], "model": m[q],
+                         "hertz": mh[q], "departure_pct": dep,
+                         "test_mean": mean, "corridor_low": lo, "corridor_high": hi,
+                         "corridor_source": table if not math.isnan(mean) else "",
+                         "inside_corridor": (bool(lo <= m[q] <= hi) if not math.isnan(lo) else pd.NA),
+                         "tol_pct": tol if tol is not None else math.nan,
+                         "pass": (bool(abs(dep) <= tol) if (tol is not None and math.isfinite(dep)) else
+                                  (False if tol is not None else pd.NA))})
+        return m, mh
 
     def run_whole(self, head, stage: str = "whole_model") -> dict:
         """The whole model dropped with the head leading (MuJoCo): graded like the isolated stages
@@ -174,32 +180,10 @@ class Checker:
         for h in self.heights:
             sc = reference_scene(self.subject, self.surface, h, head.mass_kg, self.dt)
             k, v0 = sc.stiffness_N_per_m1p5, sc.v0_mps
-            tau = float(peaks_gravity(sc.mass_kg, k, v0, sc.gravity_mps2).pulse_width_s)
+            tau, _ = pulse_and_compression(sc.mass_kg, k, v0, sc.gravity_mps2)
             ref = hz.simulate(sc)
             tr, eff = simulate_whole_mujoco(wm, h, G_MPS2, max(10 * tau, 0.1))
-            m, note = _safe_metrics(tr)
-            mh = metrics(ref)
-            if note:
-                notes.append(f"{stage} {h:g} m: {note}")
-            fit = force_law_fit(tr, sc.effective_modulus_Pa)
-            fit.update(height_m=h, stage=stage, max_tilt_deg=tr.info["max_tilt_deg"],
-                       curve_rms_pct=curve_rms_pct(tr, ref) if not note else math.nan)
-            fits.append(fit)
-            traces[h] = (tr, ref)
-            corr = _corridor(self.subject, self.surface, h)
-            for q in REPORTED:
-                mean, sd, table = corr.get(q, (math.nan, math.nan, ""))
-                lo, hi = (mean - sd, mean + sd) if not math.isnan(sd) else (math.nan, math.nan)
-                dep = (m[q] / mh[q] - 1) * 100 if mh[q] else math.nan
-                tol = self.tol.get(q)
-                rows.append({"stage": stage, "height_m": h, "metric": q, "unit": METRIC_UNITS[q], "model": m[q],
-                             "hertz": mh[q], "departure_pct": dep,
-                             "test_mean": mean, "corridor_low": lo, "corridor_high": hi,
-                             "corridor_source": table if not math.isnan(mean) else "",
-                             "inside_corridor": (bool(lo <= m[q] <= hi) if not math.isnan(lo) else pd.NA),
-                             "tol_pct": tol if tol is not None else math.nan,
-                             "pass": (bool(abs(dep) <= tol) if (tol is not None and math.isfinite(dep)) else
-                                      (False if tol is not None else pd.NA))})
+            m, mh = self._grade(stage, h, sc, tr, ref, rows, traces, fits, notes)
             me = eff["m_eff_kg"]
             cands = {"head": wm.head_mass_kg, "whole model": wm.total_mass_kg}
             if abs(wm.head_body_mass_kg - wm.head_mass_kg) > 1e-9 * wm.head_mass_kg:
@@ -310,8 +294,8 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
     dt_model = head.options.get("timestep")
     if dt_model:
         scenes = [reference_scene(subject_c, ck.surface, h, head.mass_kg, dt) for h in heights]
-        pulse_s = min(float(peaks_gravity(s.mass_kg, s.stiffness_N_per_m1p5, s.v0_mps, s.gravity_mps2).pulse_width_s)
-                      for s in scenes)
+        pulse_s = min(pulse_and_compression(s.mass_kg, s.stiffness_N_per_m1p5, s.v0_mps, s.gravity_mps2)[0]
+                      for s in scenes)  # cached: the as_given run computed the same pulses
         if pulse_s / float(dt_model) < MIN_STEPS_PER_PULSE:
             head.notes.append(
                 f"the model's own timestep {float(dt_model):g} s gives only {pulse_s / float(dt_model):.1f} steps over "

@@ -33,11 +33,9 @@ from typing import Any
 import numpy as np
 
 from compare.head_geometry import Shape, lowest_point, quat_to_mat
-from engines.base import EngineError, Trajectory
+from engines.base import STEPS_AFTER_REBOUND, EngineError, Trajectory
+from engines.mujoco_drop import GAP_M
 
-GAP_M = 1e-3
-MIN_STEPS_PER_PULSE = 20
-_STEPS_AFTER_REBOUND = 10
 
 
 class CheckError(ValueError):
@@ -347,7 +345,7 @@ def simulate_mujoco(head: IsolatedHead, height_m: float, timestep_s: float, grav
         pen = z_touch - z[i]
         if left_at is None and i > 0 and pen < 0 and vz[i] > 0 and F[:i + 1].max() > 0:
             left_at = i
-        if left_at is not None and i >= left_at + _STEPS_AFTER_REBOUND:
+        if left_at is not None and i >= left_at + STEPS_AFTER_REBOUND:
             n_used = i + 1
             break
     t, z, vz, F, tilt = t[:n_used], z[:n_used], vz[:n_used], F[:n_used], tilt[:n_used]
@@ -369,10 +367,9 @@ def apply_mujoco(head: IsolatedHead, params: dict, out_path: Path) -> dict:
     """Patch the exported MuJoCo contact (solref rescaled S' = S m/m', solimp, condim) into the
     head geoms of the user's model, priority above every other geom, margin/gap 0; write it."""
     spec, model = load_mujoco_spec(head.model_path)
-    S, D = (float(v) for v in params["solref"])
-    m_cal = float(params.get("mass_scaling", {}).get("holds_for_mass_kg", params.get("mass_kg")))
-    f = m_cal / head.mass_kg
-    solref = [S * f, D * f] if S < 0 else [S, D]
+    from calibration.params_file import scaled_solref
+    m_cal = float(params["mass_kg"])  # load_params checked it; the mass the exported solref holds for
+    solref = list(scaled_solref(params, head.mass_kg))
     solimp = [float(v) for v in params["solimp"]]
     condim = int(params.get("parameters", {}).get("condim", 1))
     priority = int(max(model.geom_priority.max(initial=0), 0)) + 1
@@ -560,7 +557,7 @@ def simulate_pybullet(head: IsolatedHead, height_m: float, timestep_s: float, gr
                 raise EngineError(f"pybullet: non-finite state dropping {head.name!r} from {height_m} m")
             if left_at is None and n > 0 and z_touch - z[n + 1] < 0 and vz[n + 1] > 0:
                 left_at = n + 1
-            if left_at is not None and n + 1 >= left_at + _STEPS_AFTER_REBOUND:
+            if left_at is not None and n + 1 >= left_at + STEPS_AFTER_REBOUND:
                 n_used = n + 1
                 break
         version = pybullet_version()
@@ -866,7 +863,7 @@ def simulate_whole_mujoco(wm: WholeModel, height_m: float, gravity_mps2: float, 
             raise EngineError(f"mujoco: the whole-model drop from {height_m} m went non-finite at t={d.time:.4g} s")
         if left_at is None and i > 0 and z_touch - z[i] < 0 and vz[i] > 0 and F[:i + 1].max() > 0 and F[i] == 0:
             left_at = i
-        if left_at is not None and i >= left_at + _STEPS_AFTER_REBOUND:
+        if left_at is not None and i >= left_at + STEPS_AFTER_REBOUND:
             n_used = i + 1
             break
     t, z, vz, F, Fo, tilt, vc = (a_[:n_used] for a_ in (t, z, vz, F, Fo, tilt, vc))

@@ -21,6 +21,10 @@ import numpy as np
 from scenes import DropScene
 
 
+MIN_STEPS_PER_PULSE = 20        # fewer time steps than this cannot resolve a Hertz impact pulse
+STEPS_AFTER_REBOUND = 10        # steps a drop keeps running once the head has left the plane
+
+
 class EngineError(RuntimeError):
     """An engine could not produce a valid trajectory (NaN, tunnelling, no contact...)."""
 

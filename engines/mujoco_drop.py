@@ -37,13 +37,12 @@ import numpy as np
 import mujoco
 from mujoco import rollout as mj_rollout
 
-from engines.base import EngineError, TimestepTooCoarseError, Trajectory
+from engines.base import MIN_STEPS_PER_PULSE, EngineError, TimestepTooCoarseError, Trajectory
 from engines.hertz import pulse_and_compression as _hertz_pulse
 from scenes import DropScene
 from scenes.scene import SceneError
 
 GAP_M = 1e-3               # start gap between sphere and plane
-MIN_STEPS_PER_PULSE = 20   # below this the timestep cannot resolve the impact pulse
 DMAX = 0.5                 # impedance ceiling; the spring law only uses d/dmax, the
                            # gravity leak m d g shrinks with dmax (0.5 g at 0.5)
 

@@ -47,14 +47,12 @@ from typing import Any, Callable
 
 import numpy as np
 
-from engines.base import EngineError, TimestepTooCoarseError, Trajectory
+from engines.base import MIN_STEPS_PER_PULSE, STEPS_AFTER_REBOUND, EngineError, TimestepTooCoarseError, Trajectory
 from engines.hertz import pulse_and_compression
 from scenes import DropScene
 
-MIN_STEPS_PER_PULSE = 20
 PLANE_STIFFNESS = 1e30      # effectively rigid in series with the head's K
 SCHEDULE_FLOOR_M = 1e-7     # penetration floor for the scheduled K (K > 0 at touchdown)
-_STEPS_AFTER_REBOUND = 10
 
 
 @lru_cache(maxsize=1)
@@ -289,7 +287,7 @@ class PybulletEngine:
                     f"contactStiffness {Ks[n + 1]:.4g} N/m is far too small for this impact")
             if left_at is None and pen < 0 and n > 0 and vz[n + 1] > 0:
                 left_at = n + 1
-            if left_at is not None and self.stop_after_rebound and n + 1 >= left_at + _STEPS_AFTER_REBOUND:
+            if left_at is not None and self.stop_after_rebound and n + 1 >= left_at + STEPS_AFTER_REBOUND:
                 n_used = n + 1
                 break
         z, vz, Ks = z[:n_used + 1], vz[:n_used + 1], Ks[:n_used + 1]
