@@ -41,6 +41,7 @@ import numpy as np
 from mujoco import rollout as mj_rollout
 from scipy import optimize
 
+from calibration import worst_err_pct
 from compare.metrics import curve_rms_pct, metrics
 from engines.base import EngineError
 from engines.hertz import HertzEngine, peaks_gravity
@@ -103,8 +104,7 @@ class MujocoCalibration:
         return p
 
     def worst_err_pct(self) -> float:
-        keys = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct")
-        return max(abs(a[k]) for a in self.achieved for k in keys)
+        return worst_err_pct(self.achieved)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)

@@ -149,14 +149,9 @@ def bench_per_drop(repeats: int = 15) -> list[dict]:
     return rows
 
 
-def _worst(achieved: list[dict]) -> float:
-    """Largest |error| in % over the heights and the peak/pulse/compression metrics."""
-    return max(abs(v) for r in achieved for q, v in r.items() if q.endswith("_err_pct"))
-
-
 # --- calibration ----------------------------------------------------------------------------------
 def bench_calibration() -> list[dict]:
-    from calibration import mujoco_fit, pybullet_fit
+    from calibration import mujoco_fit, pybullet_fit, worst_err_pct
     rows = []
     st = EngineSettings(timestep_s=1e-4)
     for subj, surf, heights in (("aprica", "steel", (0.376,)), ("neonate", "aluminium", (0.30,)),
@@ -166,13 +161,13 @@ def bench_calibration() -> list[dict]:
         cal = mujoco_fit.calibrate(scene, heights_m=heights)
         rows.append({"engine": "mujoco", "subject": subj, "heights_m": str(list(heights)), "mode": cal.mode,
                      "evaluations": int(cal.rollouts), "unit": "rollouts", "wall_s": round(time.perf_counter() - t0, 3),
-                     "worst_err_pct": round(_worst(cal.achieved), 3)})
+                     "worst_err_pct": round(worst_err_pct(cal.achieved), 3)})
     for subj, heights in (("neonate", (0.30,)), ("P14M", (0.15, 0.30, 2.0))):
         t0 = time.perf_counter()
         cal = pybullet_fit.calibrate(subj, heights_m=heights, timestep_s=1e-4)
         rows.append({"engine": "pybullet", "subject": subj, "heights_m": str(list(heights)), "mode": cal.mode,
                      "evaluations": int(cal.simulations), "unit": "simulations",
-                     "wall_s": round(time.perf_counter() - t0, 3), "worst_err_pct": round(_worst(cal.achieved), 3)})
+                     "wall_s": round(time.perf_counter() - t0, 3), "worst_err_pct": round(worst_err_pct(cal.achieved), 3)})
     return rows
 
 

@@ -8,6 +8,8 @@ returns ``(engine, params)``. A fit that misses its tolerance is still returned,
 """
 from __future__ import annotations
 
+from calibration import worst_err_pct
+
 
 def _heights(scenes) -> list[float]:
     return sorted({round(s.drop_height_m, 9) for s in scenes})
@@ -58,12 +60,12 @@ def pybullet_for(scenes, timestep_s: float):
     if len(hs) == 1:
         cal = pybullet_fit.calibrate(base, heights_m=hs, timestep_s=timestep_s, criterion="curve_lsq")
         K = cal.params["contactStiffness"]
-        worst = max(abs(a[k]) for a in cal.achieved for k in ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct"))
+        worst = worst_err_pct(cal.achieved)
         params = {**common, "mode": cal.mode, "contactStiffness": float(f"{K:.6g}"), "converged": cal.converged,
                   "simulations": cal.simulations, "fit_wall_s": round(cal.wall_s, 3), "worst_err_pct": round(worst, 3)}
         return PybulletEngine(contact_stiffness=K, contact_damping=cal.params.get("contactDamping", 0.0)), params
     law = pybullet_fit.stiffness_law(base, heights_m=hs, timestep_s=timestep_s, criterion="curve_lsq")
-    worst = max(abs(f[k]) for f in law["fits"] for k in ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct"))
+    worst = worst_err_pct(law["fits"])
     params = {**common, "mode": "speed_law", "contactStiffness": law["law"], "converged": law["converged"],
               "simulations": law["simulations"], "worst_err_pct": round(worst, 3),
               "max_law_deviation_pct": round(law["max_law_deviation_pct"], 3)}
