@@ -32,9 +32,9 @@ def _engine_order(cols) -> list[str]:
     return ["hertz"] + sorted(c for c in cols if c != "hertz")
 
 
-def _corridor_refs(eng_df: pd.DataFrame, metric: str, prefix: str = "test (Table") -> pd.DataFrame:
-    """case -> (mean, sd) of the all-direction test corridors (Tables 5-8) for one metric."""
-    t = eng_df[(eng_df.metric == metric) & eng_df.reference_kind.str.startswith(prefix)
+def _corridor_refs(eng_df: pd.DataFrame, metric: str) -> pd.DataFrame:
+    """case -> test mean and its label, for the all-direction test corridors (Tables 5-8) of one metric."""
+    t = eng_df[(eng_df.metric == metric) & eng_df.reference_kind.str.startswith("test (Table")
                & ~eng_df.reference_kind.str.contains(",") & eng_df.in_corridor.notna()]
     return t.drop_duplicates("case").set_index("case")[["reference", "reference_kind"]]
 
