@@ -51,8 +51,6 @@ def contact_interval(traj: Trajectory) -> tuple[float, float]:
         raise ValueError(f"{traj.engine}/{traj.scene}: the head is still in contact at the end of the "
                          "trajectory; simulate longer (EngineSettings.duration_s)")
     i_last = i_first + int(np.argmax(after))  # first sample out of contact
-    if i_last == len(t) - 1 and x[i_last] == 0.0 and i_first == 0:
-        return t_start, float(t[i_last])
     return t_start, _crossing(t, x, i_last - 1, i_last)
 
 

@@ -94,11 +94,11 @@ def _gravity_dmax(km: float, v0: float, g: float) -> float:
     return optimize.brentq(fun, lo, hi, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=500)
 
 
-def _gravity_time_to(r_end: float, km: float, d: float, g: float) -> float:
-    """Time from contact to compression x = d r_end^2 (0 < r_end <= 1) with gravity.
+def _gravity_time_to_peak(km: float, d: float, g: float) -> float:
+    """Time from contact to max compression d with gravity during contact, s.
 
-    With x = d r^2 the energy integral t = int dx / sqrt(v0^2 + 2 g x - (4/5) km x^{5/2})
-    becomes int_0^r 2 sqrt(d) r / sqrt((1 + r) H(r)) (1 - r)^(-1/2) dr where
+    With x = d r^2 the energy integral t = int_0^d dx / sqrt(v0^2 + 2 g x - (4/5) km x^{5/2})
+    becomes int_0^1 2 sqrt(d) r / sqrt((1 + r) H(r)) (1 - r)^(-1/2) dr where
     H(r) = (4/5) km d^{3/2} (1 + r + r^2 + r^3 + r^4)/(1 + r) - 2 g is smooth and > 0,
     i.e. a Gauss-Jacobi integral with no cancellation near max compression.
     """
@@ -108,11 +108,7 @@ def _gravity_time_to(r_end: float, km: float, d: float, g: float) -> float:
         p = (1 + r + r * r + r ** 3 + r ** 4) / (1 + r)
         return 2.0 * math.sqrt(d) * r / math.sqrt((1 + r) * (c * p - 2 * g))
 
-    if r_end >= 1.0:
-        val, _ = integrate.quad(smooth, 0.0, 1.0, weight="alg", wvar=(0.0, -0.5),
-                                epsabs=0, epsrel=1e-13, limit=200)
-        return val
-    val, _ = integrate.quad(lambda r: smooth(r) / math.sqrt(1 - r), 0.0, r_end,
+    val, _ = integrate.quad(smooth, 0.0, 1.0, weight="alg", wvar=(0.0, -0.5),
                             epsabs=0, epsrel=1e-13, limit=200)
     return val
 
@@ -126,7 +122,7 @@ def peaks_gravity(m, k, v0, g: float = 9.81) -> HertzPeaks:
     for idx in np.ndindex(m.shape):
         km = float(k[idx] / m[idx])
         d[idx] = _gravity_dmax(km, float(v0[idx]), g)
-        th[idx] = _gravity_time_to(1.0, km, float(d[idx]), g)
+        th[idx] = _gravity_time_to_peak(km, float(d[idx]), g)
     f = k * d ** 1.5
     return HertzPeaks(d, f, f / m, 2 * th, th, contact_gravity=True)
 
@@ -169,7 +165,7 @@ def history_gravity(m: float, k: float, v0: float, g: float, t_s):
     m, k, v0 = (float(a) for a in _check_inputs(m, k, v0))
     km = k / m
     d = _gravity_dmax(km, v0, g)
-    t_half = _gravity_time_to(1.0, km, d, g)
+    t_half = _gravity_time_to_peak(km, d, g)
 
     def rhs(_t, y):
         return [y[1], g - km * max(y[0], 0.0) ** 1.5]
