@@ -51,8 +51,9 @@ def _urdf(path, s, K):
 def _test_corridor(subject, height_m, quantity):
     """(mean, sd, table) of the all-direction infant test value in data/infant_drop_tests.csv."""
     import csv
-    from pathlib import Path
-    with open(Path(__file__).resolve().parents[1] / "data" / "infant_drop_tests.csv", newline="") as f:
+    from importlib import resources
+    # the installed package's copy (the same file in a checkout, a wheel or a mutation stage)
+    with resources.files("hertz_head_drop.data").joinpath("infant_drop_tests.csv").open(newline="") as f:
         for r in csv.DictReader(f):
             if (r["subject"] == subject and r["kind"] == "test" and r["direction"] == "all" and r["sd"]
                     and float(r["height_m"]) == height_m and r["quantity"] == quantity):

@@ -1,0 +1,113 @@
+"""Sample mutmut's mutants of the core modules and score them (issue 19).
+
+Run inside a stage made by ``tests/mutation_stage.py`` (the mutants must exist: any
+``mutmut run`` generates them, e.g. ``mutmut run 'hertz_head_drop.engines.metrics.x_hic__mutmut_1'``)::
+
+    python tests/mutation_score.py names --offset 1      # the sample, one name per line
+    mutmut run --max-children 2 $(python tests/mutation_score.py names --offset 1)
+    python tests/mutation_score.py score --offset 1      # the README table (Markdown)
+
+The sample is deterministic: within each module the mutants the core selection holds
+(``mutation_stage.MUTANTS``) are sorted by name and every ``RATE[module]``-th is taken,
+starting at ``--offset``. A full run of every mutant takes hours on 2 cores.
+
+Status follows mutmut (``mutmut.stats.status_by_exit_code``): a timeout or a segfault counts
+as killed (the mutant broke the code); "no tests" counts as a survivor (no selected test
+reaches the mutated function); "not checked" is reported and left out. Mutants listed in
+``EQUIVALENT`` (judged equivalent: no input the code accepts tells them apart; the reason is
+beside each) are left out of the score.
+"""
+from __future__ import annotations
+
+import argparse
+import collections
+import fnmatch
+import json
+import sys
+from pathlib import Path
+
+RATE = {"engines.hertz.reference": 3, "engines.metrics": 3, "engines.mujoco.fit": 8,
+        "engines.pybullet.fit": 8, "compare.check_model": 1}
+
+EQUIVALENT = {
+    # filled in from the measured survivors, with the reason for each
+}
+
+KILLED = {"killed", "timeout", "segfault"}
+
+
+def _module(key: str) -> str:
+    return key.replace("hertz_head_drop.", "").split(".x")[0]
+
+
+def all_mutants(stage: Path) -> dict[str, object]:
+    """{mutant name: exit code or None} of every generated mutant in the core selection."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from mutation_stage import MUTANTS
+    out = {}
+    for f in sorted((stage / "mutants").rglob("*.meta")):
+        for k, v in json.loads(f.read_text())["exit_code_by_key"].items():
+            if any(fnmatch.fnmatchcase(k, pat) for pat in MUTANTS):
+                out[k] = v
+    return out
+
+
+def sample(names, offset: int) -> list[str]:
+    by_mod = collections.defaultdict(list)
+    for k in sorted(names):
+        by_mod[_module(k)].append(k)
+    out = []
+    for mod, keys in sorted(by_mod.items()):
+        r = RATE[mod]
+        out += keys[offset % r::r]
+    return out
+
+
+def score(stage: Path, offset: int) -> str:
+    from mutmut.stats import status_by_exit_code
+    codes = all_mutants(stage)
+    rows = collections.defaultdict(collections.Counter)
+    survivors = []
+    for k in sample(codes, offset):
+        st = status_by_exit_code[codes[k]]
+        st = "killed" if st in KILLED else st
+        if st in ("survived", "no tests") and k in EQUIVALENT:
+            st = "equivalent"
+        rows[_module(k)][st] += 1
+        if st in ("survived", "no tests", "suspicious"):
+            survivors.append(f"{k}  ({st})")
+    lines = ["| module | rate | sampled | killed | equivalent | survived | no tests | not run | score |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    tot = collections.Counter()
+    for mod, c in sorted(rows.items()):
+        tot.update(c)
+        lines.append(_row(f"`{mod}`", f"1/{RATE[mod]}", c))
+    lines.append(_row("all", "", tot))
+    return "\n".join(lines) + "\n\nsurvivors:\n" + "\n".join(survivors)
+
+
+def _row(name, rate, c) -> str:
+    live = c["killed"] + c["survived"] + c["no tests"] + c["suspicious"]
+    pct = 100.0 * c["killed"] / live if live else float("nan")
+    return (f"| {name} | {rate} | {sum(c.values())} | {c['killed']} | {c['equivalent']} | "
+            f"{c['survived'] + c['suspicious']} | {c['no tests']} | {c['not checked']} | **{pct:.1f} %** |")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
+    ap.add_argument("what", choices=("names", "score"))
+    ap.add_argument("--offset", type=int, default=0, help="which residue of the sample rate (default 0)")
+    ap.add_argument("--stage", type=Path, default=Path("."), help="the stage directory (default: here)")
+    a = ap.parse_args(argv)
+    if not (a.stage / "mutants").is_dir():
+        print(f"mutation_score: no mutants/ in {a.stage.resolve()}; run mutmut once in the stage first", file=sys.stderr)
+        return 2
+    if a.what == "names":
+        print("\n".join(sample(all_mutants(a.stage), a.offset)))
+    else:
+        print(score(a.stage, a.offset))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
