@@ -98,6 +98,12 @@ def test_hic15_of_a_long_half_sine_is_limited_to_15_ms():
     assert hic(t, a, 0.015) == pytest.approx(want, rel=1e-5)
     from hertz_head_drop.engines.metrics import _hic_loop
     assert _hic_loop(t, a, 0.015) == pytest.approx(want, rel=1e-5)
+    # HIC15 is the default of both, and what metrics() reports as "hic15"
+    assert hic(t, a) == pytest.approx(want, rel=1e-5) and _hic_loop(t, a) == pytest.approx(want, rel=1e-5)
+    x = np.where((t > 0) & (t < 0.030), 1e-3, np.where(t <= 0, -1e-3, -2e-3))
+    x[np.isclose(t, 0.0, atol=1e-12)] = 0.0
+    m = metrics(Trajectory(t, x, np.zeros_like(t), a * G_MPS2, a * G_MPS2, 1.0, "synthetic", "half-sine", True))
+    assert m["hic15"] == pytest.approx(want, rel=1e-5)
 
 
 def test_hic_of_a_short_half_sine_at_its_free_optimum():
