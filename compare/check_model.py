@@ -284,13 +284,13 @@ class Checker:
         corr = _corridor(self.subject, self.surface, h)
         for q in REPORTED:
             mean, sd, table = corr.get(q, (math.nan, math.nan, ""))
-            lo, hi = (mean - sd, mean + sd) if not math.isnan(sd) else (math.nan, math.nan)
-            dep = (m[q] / mh[q] - 1) * 100 if mh[q] else math.nan
+            lo, hi = mean - sd, mean + sd          # NaN without a corridor or without its SD
+            dep = (m[q] / mh[q] - 1) * 100         # every reported Hertz metric is > 0
             tol = self.tol.get(q)
             rows.append({"stage": stage, "height_m": h, "metric": q, "unit": METRIC_UNITS[q], "model": m[q],
                          "hertz": mh[q], "departure_pct": dep,
                          "test_mean": mean, "corridor_low": lo, "corridor_high": hi,
-                         "corridor_source": table if not math.isnan(mean) else "",
+                         "corridor_source": table,
                          "inside_corridor": (bool(lo <= m[q] <= hi) if not math.isnan(lo) else pd.NA),
                          "tol_pct": tol if tol is not None else math.nan,
                          "pass": (bool(abs(dep) <= tol) if (tol is not None and math.isfinite(dep)) else

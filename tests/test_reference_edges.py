@@ -119,6 +119,8 @@ def test_hic_of_two_samples_and_of_one():
     assert hic(np.array([0.0, 1e-3]), np.array([0.0, 100.0])) == pytest.approx(1e-3 * 50 ** 2.5, rel=1e-12)
     assert hic(np.array([0.0, 1e-3]), np.array([100.0, 0.0])) == pytest.approx(1e-3 * 50 ** 2.5, rel=1e-12)
     assert hic(np.array([0.5]), np.array([80.0])) == 0.0
+    from hertz_head_drop.engines.metrics import _hic_loop      # the brute-force check of hic holds it too
+    assert _hic_loop(np.array([0.0, 1e-3]), np.array([0.0, 100.0])) == pytest.approx(1e-3 * 50 ** 2.5, rel=1e-12)
 
 
 def test_hic_when_the_best_window_ends_on_an_isolated_last_spike():
@@ -182,3 +184,19 @@ def test_contact_interval_messages_and_a_contact_ending_on_the_last_sample():
     # in contact from the first sample, out exactly at the last one: (t[0], t[-1])
     x = np.concatenate([np.full(10, 2e-3), [0.0]])
     assert contact_interval(Trajectory(t, x, z, z, z, 1.0, "e", "s", True)) == (0.0, pytest.approx(1e-2, rel=1e-15))
+
+
+def test_cfc_filter_defaults_to_class_1000():
+    """The documented default class is CFC 1000 (what a head accelerometer channel uses): the
+    gain at 1 kHz sampled at 100 kHz is the J211 response of class 1000 (to 1e-4 as in the J211
+    test; class 1001 moves it by more)."""
+    from tests.test_claims_reference import _gain
+    fs, f = 1e5, 1000.0
+    n = int(0.2 * fs)
+    t = np.arange(n) / fs
+    from hertz_head_drop.engines.metrics import cfc_filter
+    y = cfc_filter(np.sin(2 * np.pi * f * t), fs)
+    mid = slice(n // 4, 3 * n // 4)
+    basis = np.stack([np.sin(2 * np.pi * f * t[mid]), np.cos(2 * np.pi * f * t[mid])], axis=1)
+    c, *_ = np.linalg.lstsq(basis, y[mid], rcond=None)
+    assert float(np.hypot(*c)) == pytest.approx(_gain(1000, f, fs), abs=1e-4)
