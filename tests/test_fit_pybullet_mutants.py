@@ -1,0 +1,493 @@
+"""engines/pybullet/fit.py against values the test computes itself (issue 19, mutation score).
+
+Independent values: the gravity-kept Hertz ODE of test_claims_engines (``hertz_ode``) and a dense
+scipy solution of the same ODE for a(t) (``_hertz_curve``); the test's own PyBullet loop
+(``pb_drop``); the closed forms of the module docstring (linear oscillator K = m (a/v0)^2,
+m (pi/tau)^2, m (v0/d)^2); the documented record fields, defaults and messages written by hand.
+A recording engine (``_Spy``) shows which contactStiffness values a fit really simulated.
+"""
+from __future__ import annotations
+
+import math
+import re
+import warnings
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from tests.helpers import require
+from tests.test_claims_engines import DT, G, _errors, _measure, _scene, hertz_ode, pb_drop
+
+require("pybullet")
+
+from hertz_head_drop.engines.pybullet import fit as pf  # noqa: E402
+from hertz_head_drop.engines.pybullet.drop import PybulletEngine, pybullet_version  # noqa: E402
+from hertz_head_drop.scenes import registry  # noqa: E402
+from hertz_head_drop.scenes.scene import EngineSettings  # noqa: E402
+
+ERR = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct", "curve_rms_pct")
+METRIC = {"peak_accel": "peak_accel_g", "pulse_width": "pulse_width_ms", "max_compression": "max_compression_mm"}
+ROW_KEYS = {"height_m", *ERR, "peak_accel_g", "pulse_width_ms", "max_compression_mm", "rebound_velocity_ratio",
+            "hertz_peak_accel_g", "hertz_pulse_width_ms", "hertz_max_compression_mm"}
+UNKNOWN = "unknown criterion 'bogus'; valid: peak_accel, pulse_width, max_compression, curve_lsq"
+
+
+def _ode(s):
+    return hertz_ode(s.mass_kg, s.stiffness_N_per_m1p5, s.v0_mps)
+
+
+def _linear_k(s):
+    """Closed-form K of the undamped linear oscillator per criterion, from the test's Hertz ODE."""
+    h = _ode(s)
+    m, v0 = s.mass_kg, s.v0_mps
+    a, tau, d = h["peak_accel_g"] * G, h["pulse_width_ms"] * 1e-3, h["max_compression_mm"] * 1e-3
+    return {"peak_accel": m * (a / v0) ** 2, "pulse_width": m * (math.pi / tau) ** 2,
+            "max_compression": m * (v0 / d) ** 2}
+
+
+def _hertz_curve(s):
+    """(t, a) of m x'' = m g - k x^1.5 from touchdown, densely sampled (test's own ODE)."""
+    m, k = s.mass_kg, s.stiffness_N_per_m1p5
+
+    def end(t, y):
+        return y[0]
+    end.terminal, end.direction = True, -1
+    sol = solve_ivp(lambda t, y: [y[1], G - k / m * max(y[0], 0.0) ** 1.5], (0, 1.0), [0.0, s.v0_mps],
+                    method="DOP853", rtol=1e-12, atol=[1e-15, 1e-12], events=[end], dense_output=True)
+    t = np.linspace(0.0, float(sol.t_events[0][-1]), 4001)
+    return t, k * np.maximum(sol.sol(t)[0], 0.0) ** 1.5 / m
+
+
+def _own_rms(tr, s):
+    """RMS of a(t) - a_Hertz(t) over the Hertz contact, % of the Hertz peak, both from touchdown."""
+    t, ah = _hertz_curve(s)
+    a = np.interp(t, tr.t_s, tr.a_mps2, left=0.0, right=0.0)
+    return float(np.sqrt(np.mean((a - ah) ** 2)) / ah.max() * 100)
+
+
+def _sim(s, K, C=0.0):
+    with PybulletEngine(contact_stiffness=K, contact_damping=C) as e:
+        return e.simulate(s)
+
+
+class _Spy(PybulletEngine):
+    """A PybulletEngine that records the (K, C, options) of every drop it runs."""
+
+    def __init__(self, *a, **kw):
+        super().__init__(*a, **kw)
+        self.runs = []
+
+    def simulate(self, scene):
+        self.runs.append((self.contact_stiffness, self.contact_damping, dict(scene.settings.options)))
+        return super().simulate(scene)
+
+
+@pytest.fixture
+def spy():
+    e = _Spy()
+    yield e
+    e.close()
+
+
+@pytest.fixture(scope="module")
+def lsq():
+    """calibrate with every default: neonate, 0.30 m, dt 1e-4, curve_lsq, C 0, friction 0.5, 25, aluminium."""
+    return pf.calibrate("neonate")
+
+
+# ------------------------------------------------------------------ references and closed forms
+def test_hertz_reference_is_the_gravity_kept_hertz_solution():
+    s = _scene("neonate", 0.3)
+    tr, mh = pf.hertz_reference(s)
+    want = _ode(s)
+    for q in want:      # HertzEngine vs DOP853 at 1e-12: measured < 1e-6 relative
+        assert mh[q] == pytest.approx(want[q], rel=1e-5), q
+    assert pf.hertz_reference(_scene("neonate", 0.3))[0] is tr       # cached by the scene's physics
+
+
+@pytest.mark.parametrize("subject,h", [("neonate", 0.3), ("aprica", 0.376)])
+def test_closed_form_guesses_are_the_linear_oscillator_values(subject, h):
+    s = _scene(subject, h)
+    k = _linear_k(s)
+    for c in ("peak_accel", "pulse_width", "max_compression"):
+        assert pf.closed_form_guess(c, s) == pytest.approx(k[c], rel=1e-5), c   # ODE vs engine: < 1e-6
+    assert pf.closed_form_guess("curve_lsq", s) == pytest.approx(math.sqrt(k["peak_accel"] * k["pulse_width"]),
+                                                                 rel=1e-5)
+
+
+def test_unknown_criterion_messages():
+    s = _scene("neonate", 0.3)
+    for call in (lambda: pf.closed_form_guess("bogus", s), lambda: pf._check_criterion("bogus"),
+                 lambda: pf.calibrate("neonate", criterion="bogus")):
+        with pytest.raises(ValueError) as ei:
+            call()
+        assert str(ei.value) == UNKNOWN
+
+
+def test_scenes_for_registry_subjects_and_scene_variants():
+    a, b = pf.scenes_for("neonate", [0.15, 2], 5e-5)
+    assert (a.drop_height_m, b.drop_height_m) == (0.15, 2.0) and a.surface.name == "aluminium"
+    assert a.settings.timestep_s == 5e-5 and b.v0_mps == pytest.approx(math.sqrt(2 * G * 2.0), rel=1e-12)
+    assert a.head.name == "neonate" and a.mass_kg == 0.534
+    (c,) = pf.scenes_for("neonate", [0.3], DT, "steel")
+    assert c.surface.name == "steel"
+    base = registry.drop("aprica", "aluminium", 0.3).with_(height_m=None, contact_velocity_mps=5.0)
+    (d,) = pf.scenes_for(base, [0.6], 2e-5)
+    assert d.v0_mps == pytest.approx(math.sqrt(2 * G * 0.6), rel=1e-12) and d.contact_velocity_mps is None
+    assert d.settings.timestep_s == 2e-5 and d.head.name == "aprica"
+    assert pf._subject_name(base) == "aprica" and pf._subject_name("9mo") == "9mo"
+
+
+def test_errors_vs_hertz_row_against_the_tests_own_measurements():
+    s = _scene("neonate", 0.3)
+    tr = _sim(s, 2e4)
+    row = pf.errors_vs_hertz(tr, s)
+    assert set(row) == ROW_KEYS and row["height_m"] == 0.3
+    want = _ode(s)
+    got = _measure(np.concatenate([[-DT], tr.t_s]), np.concatenate([[-s.v0_mps * DT], tr.x_m]),
+                   np.concatenate([[0.0], tr.force_N]), s.mass_kg)
+    for q, e in _errors(got, want).items():
+        assert row["hertz_" + q] == pytest.approx(want[q], rel=1e-5)        # engine vs ODE: < 1e-6
+        # peak and compression are sample maxima in both; the pulse's crossings are interpolated
+        # differently (~0.3 % of a 15 ms pulse on the 1e-4 s grid)
+        assert row[q] == pytest.approx(got[q], rel=1e-9 if q != "pulse_width_ms" else 5e-3)
+        err = row[q.replace("_g", "").replace("_ms", "").replace("_mm", "") + "_err_pct"]
+        assert err == pytest.approx(100 * (row[q] / row["hertz_" + q] - 1), rel=1e-12)   # "errors (%)"
+        assert err == pytest.approx(e, abs=0.5 if q == "pulse_width_ms" else 1e-3)
+    # undamped linear spring, backward Euler: rebound just below 1 (numerical damping ~K dt)
+    assert 0.95 < row["rebound_velocity_ratio"] < 1.0
+    assert row["curve_rms_pct"] == pytest.approx(_own_rms(tr, s), abs=0.05)   # own resampling: measured < 0.02 pp
+
+
+# ---------------------------------------------------------------------- the curve_lsq fit
+def test_default_calibration_record(lsq):
+    s = _scene("neonate", 0.3)
+    k = _linear_k(s)
+    K = lsq.contact_stiffness
+    assert lsq.params == {"contactStiffness": K, "contactDamping": 0.0, "lateralFriction": 0.5}
+    assert (lsq.criterion, lsq.mode, lsq.subject, lsq.timestep_s, lsq.heights_m) == (
+        "curve_lsq", "single_height", "neonate", 1e-4, [0.3])
+    assert lsq.converged and lsq.simulations == lsq.evaluations and 3 <= lsq.simulations <= 25
+    lo, hi = k["pulse_width"] / 1.3, k["peak_accel"] * 1.3       # the documented bracket
+    assert lsq.message == f"bounded Brent in log K on [{lo:.4g}, {hi:.4g}] N/m: Solution found."
+    assert set(lsq.extra) == {"closed_form_guess_N_per_m", "pybullet_version", "details"}
+    assert lsq.extra["pybullet_version"] == pybullet_version()
+    assert lsq.extra["closed_form_guess_N_per_m"] == [pytest.approx(math.sqrt(k["peak_accel"] * k["pulse_width"]),
+                                                                    rel=1e-5)]
+    (row,) = lsq.achieved
+    assert set(row) == {"height_m", *ERR} and row["height_m"] == 0.3
+    (det,) = lsq.extra["details"]
+    assert set(det) == ROW_KEYS and all(det[q] == row[q] for q in row)
+    d = lsq.to_dict()
+    assert d["params"]["contactStiffness"] == K and d["criterion"] == "curve_lsq" and d["evaluations"] == lsq.evaluations
+
+
+def test_curve_lsq_stiffness_is_a_minimum_of_the_tests_own_rms(lsq):
+    s = _scene("neonate", 0.3)
+    K = lsq.contact_stiffness
+    at = _own_rms(_sim(s, K), s)
+    # the RMS is flat near its minimum: +-3 % in K raises it by ~0.02-0.05 pp, far above the
+    # fit's log-K tolerance (2e-4) and the resampling difference with curve_rms_pct (< 0.02 pp)
+    for f in (1.03, 1 / 1.03):
+        assert _own_rms(_sim(s, K * f), s) > at, f
+    assert lsq.achieved[0]["curve_rms_pct"] == pytest.approx(at, abs=0.05)
+
+
+def test_curve_lsq_budget_stops_scipy_and_is_not_converged():
+    k = _linear_k(_scene("neonate", 0.3))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")          # an option scipy does not know would warn
+        cal = pf.calibrate("neonate", [0.3], DT, "curve_lsq", max_evaluations=2)
+    assert not cal.converged and cal.simulations == cal.evaluations == 2
+    assert cal.message == (f"bounded Brent in log K on [{k['pulse_width'] / 1.3:.4g}, {k['peak_accel'] * 1.3:.4g}] "
+                           "N/m: Maximum number of function calls reached.")
+
+
+def test_curve_lsq_optimum_on_a_bound_is_flagged(monkeypatch):
+    real = pf.closed_form_guess
+    monkeypatch.setattr(pf, "closed_form_guess", lambda c, s: 3 * real(c, s))   # bracket above the optimum
+    cal = pf.calibrate("neonate", [0.3], DT, "curve_lsq")
+    lo = 3 * _linear_k(_scene("neonate", 0.3))["pulse_width"] / 1.3
+    assert not cal.converged and cal.message.endswith("N/m: Solution found.; optimum on a bound")
+    assert cal.contact_stiffness == pytest.approx(lo, rel=2e-3)     # within the bound test's 1e-3 in log K
+
+
+def test_multi_height_curve_lsq_bracket_spans_every_height():
+    a, b = _scene("neonate", 0.15), _scene("neonate", 2.0)
+    ka, kb = _linear_k(a), _linear_k(b)
+    cal = pf.calibrate("neonate", [0.15, 2.0], DT)
+    lo = min(ka["pulse_width"], kb["pulse_width"]) / 1.3
+    hi = max(ka["peak_accel"], kb["peak_accel"]) * 1.3
+    assert cal.message == f"bounded Brent in log K on [{lo:.4g}, {hi:.4g}] N/m: Solution found."
+    assert cal.mode == "multi_height" and cal.simulations == 2 * cal.evaluations and cal.heights_m == [0.15, 2.0]
+    assert [r["height_m"] for r in cal.achieved] == [0.15, 2.0] and cal.converged
+
+
+def test_bounded_log_fit_flags_an_optimum_on_a_bound():
+    best, ok, on_bound, res = pf._bounded_log_fit(lambda x: x, 10.0, 11.0, 25)
+    assert on_bound and not ok and best == pytest.approx(10.0, abs=1e-3)
+    best, ok, on_bound, res = pf._bounded_log_fit(lambda x: -x, 10.0, 11.0, 25)
+    assert on_bound and not ok and best == pytest.approx(11.0, abs=1e-3)
+    # interior minimum 0.3 from the lower bound: converged to the documented xatol 2e-4
+    best, ok, on_bound, res = pf._bounded_log_fit(lambda x: (x - 10.3) ** 2, 10.0, 11.0, 25)
+    assert ok and not on_bound and abs(best - 10.3) < 5e-4
+    _, ok, on_bound, res = pf._bounded_log_fit(lambda x: (x - 10.3) ** 2, 10.0, 11.0, 3)
+    assert not ok and not on_bound and res.nfev == 3
+
+
+# ---------------------------------------------------------------------- the root-find fits
+@pytest.mark.parametrize("criterion", ["peak_accel", "pulse_width", "max_compression"])
+def test_root_fit_starts_at_the_closed_form_and_steps_by_the_power_law(criterion, spy):
+    s = _scene("neonate", 0.3)
+    cal = pf.calibrate("neonate", [0.3], DT, criterion, engine=spy)
+    K0 = _linear_k(s)[criterion]
+    Ks = [r[0] for r in spy.runs]
+    assert Ks[0] == pytest.approx(K0, rel=1e-5)          # ODE vs engine closed form: < 1e-6
+    # second point: K0 (1 + e0)^(-1.2 / p), p = 1/2 for the peak, -1/2 otherwise (overshoot 20 %)
+    e0 = _errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=Ks[0]), _ode(s))[METRIC[criterion]] / 100
+    p = 0.5 if criterion == "peak_accel" else -0.5
+    # the test's pulse crossings differ from the engine's by ~0.3 % of the pulse: 2e-2 in K
+    assert Ks[1] == pytest.approx(K0 * (1 + e0) ** (-1.2 / p), rel=2e-2 if criterion == "pulse_width" else 1e-3)
+    assert cal.converged and cal.message == "bracketed Brent root (|criterion error| < 0.01 %)"
+    assert abs(cal.achieved[0][pf._ERR_OF[criterion]]) < 0.01                       # ROOT_FTOL, 0.01 %
+    assert cal.simulations == cal.evaluations == len(Ks) and cal.mode == "single_height"
+    assert cal.contact_stiffness == Ks[-1] and spy.runs[-1][1] == 0.0
+    # the test's own loop at the fitted K meets the criterion (own crossings: 0.5 % for the pulse)
+    got = _errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=cal.contact_stiffness), _ode(s))
+    assert abs(got[METRIC[criterion]]) < (0.5 if criterion == "pulse_width" else 0.02)
+    assert spy.client_id == spy._cid and spy._cid is not None          # a passed engine is left open
+
+
+def test_fit_ignores_the_scene_options_and_keeps_its_damping(spy):
+    s = _scene("aprica", 0.376).with_settings(options={"contactStiffness": 1e3, "contactDamping": 40.0})
+    cal = pf.calibrate(s, [0.376], DT, "peak_accel", contact_damping=2.0, lateral_friction=0.9, engine=spy)
+    assert all(opts == {} and C == 2.0 for _, C, opts in spy.runs)
+    assert cal.params == {"contactStiffness": cal.contact_stiffness, "contactDamping": 2.0, "lateralFriction": 0.9}
+    assert cal.subject == "aprica" and cal.converged
+    got = _errors(pb_drop(s.mass_kg, s.head.radius_m, 0.376, DT, K=cal.contact_stiffness, C=2.0), _ode(s))
+    assert abs(got["peak_accel_g"]) < 0.02          # own loop, same sample maxima: measured < 0.01 %
+
+
+def test_own_engine_gets_the_lateral_friction(monkeypatch):
+    made = []
+
+    class Rec(PybulletEngine):
+        def __init__(self, *a, **kw):
+            super().__init__(*a, **kw)
+            made.append(self)
+    monkeypatch.setattr(pf, "PybulletEngine", Rec)
+    pf.calibrate("neonate", [0.3], DT, "peak_accel", lateral_friction=0.8)
+    assert [e.lateral_friction for e in made] == [0.8] and made[0]._cid is None     # built, then closed
+    made.clear()
+    pf.calibrate("neonate", [0.3], DT, "peak_accel")
+    assert made[0].lateral_friction == 0.5
+
+
+@pytest.mark.parametrize("criterion", ["pulse_width", "max_compression"])
+def test_root_fit_recovers_from_a_start_far_off(monkeypatch, spy, criterion):
+    """A start whose metric is < 10 % of the target steps by factors of 4 towards it (a start
+    that far below the peak target tunnels through the plane, so only K too large is tried)."""
+    factor = 400.0
+    real = pf.closed_form_guess
+    monkeypatch.setattr(pf, "closed_form_guess", lambda c, s: factor * real(c, s))
+    cal = pf.calibrate("neonate", [0.3], DT, criterion, engine=spy)
+    assert cal.converged and abs(cal.achieved[0][pf._ERR_OF[criterion]]) < 0.01, cal.message
+    Ks = [r[0] for r in spy.runs]
+    K = _linear_k(_scene("neonate", 0.3))[criterion]
+    assert Ks[0] == pytest.approx(factor * K, rel=1e-5)
+    assert Ks[1] / Ks[0] == pytest.approx(0.25, rel=1e-12)    # log(4) steps
+    assert cal.simulations <= 25
+
+
+def test_root_fit_budget_returns_the_best_point_so_far(monkeypatch, spy):
+    real = pf.closed_form_guess
+    monkeypatch.setattr(pf, "closed_form_guess", lambda c, s: real(c, s) / 4)     # pulse 2x too long
+    cal = pf.calibrate("neonate", [0.3], DT, "pulse_width", max_evaluations=2, engine=spy)
+    assert not cal.converged and cal.message == "evaluation budget of 2 exhausted; best point so far returned"
+    s = _scene("neonate", 0.3)
+    Ks = [r[0] for r in spy.runs]
+    own = [abs(_errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=k), _ode(s))["pulse_width_ms"]) for k in Ks]
+    assert len(Ks) == 2 and Ks[1] > Ks[0] and cal.contact_stiffness == pytest.approx(Ks[int(np.argmin(own))], rel=1e-12)
+
+
+def test_engine_error_mid_fit_returns_the_best_point(spy):
+    # C = 150 N s/m: the undamped-guess K rebounds, the much softer K the peak root asks for is
+    # overdamped (C > 2 sqrt(K m)) and never separates: "no rebound"
+    cal = pf.calibrate("neonate", [0.3], DT, "peak_accel", contact_damping=150.0, engine=spy)
+    assert not cal.converged and cal.message.startswith("engine error during the fit: pybullet: ")
+    assert "no rebound" in cal.message
+    assert cal.contact_stiffness == pytest.approx(spy.runs[0][0], rel=1e-12) or len(cal.extra["details"]) == 1
+
+
+def test_multi_height_root_criterion_is_a_least_squares_fit():
+    a, b = _scene("neonate", 0.15), _scene("neonate", 2.0)
+    cal = pf.calibrate("neonate", [0.15, 2.0], DT, "max_compression")
+    assert cal.message == "multi-height least squares of max_compression_err_pct, bounded Brent: Solution found."
+    assert cal.converged and cal.mode == "multi_height" and cal.simulations == 2 * cal.evaluations
+    assert cal.extra["closed_form_guess_N_per_m"] == [pytest.approx(_linear_k(x)["max_compression"], rel=1e-5)
+                                                      for x in (a, b)]
+    K = cal.contact_stiffness
+
+    def msq(k):
+        return np.mean([_errors(pb_drop(x.mass_kg, x.head.radius_m, x.drop_height_m, DT, K=k), _ode(x))
+                        ["max_compression_mm"] ** 2 for x in (a, b)])
+    # errors straddle zero and +-1 % in K raises the mean square (curvature ~ 2 (pp)^2 per %)
+    e = [r["max_compression_err_pct"] for r in cal.achieved]
+    assert e[0] * e[1] < 0 and msq(K * 1.01) > msq(K) < msq(K / 1.01)
+
+
+# ---------------------------------------------------------------- law, tuned engines, trade-off
+def test_stiffness_law_defaults_and_record():
+    law = pf.stiffness_law("neonate")
+    assert [f["height_m"] for f in law["fits"]] == [0.15, 0.3, 0.6, 1.0, 2.0]
+    assert (law["subject"], law["criterion"], law["timestep_s"]) == ("neonate", "curve_lsq", 1e-4)
+    assert law["law"] == f"contactStiffness = {law['c']:.6g} * v0^{law['p']:.4f} (N/m, v0 in m/s)"
+    for f in law["fits"]:
+        assert set(f) == {"height_m", "v0_mps", "contactStiffness", "converged", "simulations", *ERR}
+        assert f["v0_mps"] == pytest.approx(math.sqrt(2 * G * f["height_m"]), rel=1e-12)
+        dev = abs(law["c"] * f["v0_mps"] ** law["p"] / f["contactStiffness"] - 1) * 100
+        assert dev <= law["max_law_deviation_pct"] + 1e-9
+    assert 0.3 < law["p"] < 0.5 and law["max_law_deviation_pct"] < 2.0      # test_pybullet's claim
+
+
+def test_stiffness_for_speed_and_the_speed_law_engine():
+    assert pf.stiffness_for_speed({"c": 2.0, "p": 0.5}, 4) == 4.0
+    law = {"c": 5e4, "p": 0.4}
+    eng = pf._SpeedLawPybullet(law)
+    try:
+        assert eng.name == "pybullet" and eng.engine.contact_stiffness == 5e4
+        s = _scene("neonate", 0.6)
+        tr = eng.simulate(s)
+        assert tr.info["contactStiffness"] == pytest.approx(5e4 * math.sqrt(2 * G * 0.6) ** 0.4, rel=1e-12)
+    finally:
+        eng.engine.close()
+
+
+def _common(s):
+    return {"subject": "neonate", "surface": "aluminium", "timestep_s": 5e-5, "mass_kg": 0.534,
+            "contact_stiffness_N_per_m1.5": s.stiffness_N_per_m1p5}
+
+
+def test_tuned_single_height_record_and_engine():
+    s = _scene("neonate", 0.3)
+    eng, params = pf.tuned([s, s], 5e-5)                # one distinct height
+    try:
+        K = eng.contact_stiffness
+        assert isinstance(eng, PybulletEngine) and eng.contact_damping == 0.0 and eng.schedule is None
+        assert set(params) == {"engine", "criterion", "contactDamping", "mode", "contactStiffness", "converged",
+                               "simulations", "fit_wall_s", "worst_err_pct", *_common(s)}
+        assert {k: params[k] for k in _common(s)} == _common(s)
+        assert (params["engine"], params["criterion"], params["contactDamping"], params["mode"]) == (
+            "pybullet", "curve_lsq", 0.0, "single_height")
+        assert params["contactStiffness"] == float(f"{K:.6g}") and params["converged"] is True
+        assert params["simulations"] >= 3 and params["fit_wall_s"] == round(params["fit_wall_s"], 3) > 0
+        # worst error, from the test's own loop at the returned K (pulse crossings: 0.5 pp)
+        err = _errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, 5e-5, K=K), _ode(s))
+        assert params["worst_err_pct"] == pytest.approx(max(map(abs, err.values())), abs=0.05)
+        assert params["worst_err_pct"] == round(params["worst_err_pct"], 3)
+        assert eng.simulate(s).info["timestep_s"] == DT       # the engine runs the scene's own timestep
+    finally:
+        eng.close()
+
+
+def test_tuned_speed_law_record_and_engine():
+    a, b = _scene("neonate", 0.15), _scene("neonate", 2.0)
+    eng, params = pf.tuned([b, a], DT)
+    try:
+        assert isinstance(eng, pf._SpeedLawPybullet)
+        law = eng.law
+        assert [f["height_m"] for f in law["fits"]] == [0.15, 2.0] and law["timestep_s"] == DT
+        assert set(params) == {"engine", "criterion", "contactDamping", "mode", "contactStiffness", "converged",
+                               "simulations", "worst_err_pct", "max_law_deviation_pct", *_common(a)}
+        assert (params["engine"], params["criterion"], params["mode"], params["contactDamping"]) == (
+            "pybullet", "curve_lsq", "speed_law", 0.0)
+        assert params["subject"] == "neonate" and params["timestep_s"] == DT
+        c, p = law["c"], law["p"]
+        assert params["contactStiffness"] == f"contactStiffness = {c:.6g} * v0^{p:.4f} (N/m, v0 in m/s)"
+        assert params["converged"] is True and params["simulations"] == sum(f["simulations"] for f in law["fits"])
+        # two heights: the law passes through both fitted K (deviation ~0)
+        assert params["max_law_deviation_pct"] == round(law["max_law_deviation_pct"], 3) < 1e-3
+        worst = max(abs(f[k]) for f in law["fits"] for k in ERR[:3])
+        assert params["worst_err_pct"] == pytest.approx(worst, abs=5e-4)         # rounded to 3 decimals
+        for s in (a, b):
+            K = eng.simulate(s).info["contactStiffness"]
+            assert K == pytest.approx(c * math.sqrt(2 * G * s.drop_height_m) ** p, rel=1e-12)
+    finally:
+        eng.engine.close()
+
+
+def test_tuned_scheduled_record_and_engine():
+    s = _scene("aprica", 0.376)
+    eng, params = pf.tuned_scheduled([s], DT)
+    try:
+        assert params == {"engine": "pybullet_scheduled", "subject": "aprica", "surface": "aluminium",
+                          "mode": "scheduled", "timestep_s": DT, "mass_kg": s.mass_kg,
+                          "contact_stiffness_N_per_m1.5": s.stiffness_N_per_m1p5,
+                          "schedule": "contactStiffness = k sqrt(x) each step", "converged": True, "simulations": 0}
+        assert eng.schedule == "hertz"
+        tr = eng.simulate(s)
+        got = _measure(np.concatenate([[-DT], tr.t_s]), np.concatenate([[-s.v0_mps * DT], tr.x_m]),
+                       np.concatenate([[0.0], tr.force_N]), s.mass_kg)
+        err = _errors(got, _ode(s))
+        assert abs(err["peak_accel_g"]) <= 0.1 and abs(err["max_compression_mm"]) <= 0.1   # the 0.05 % claim
+    finally:
+        eng.close()
+
+
+def test_tradeoff_table():
+    s = _scene("neonate", 0.3)
+    df = pf.tradeoff("neonate", criteria=("peak_accel",), contact_damping=3.0)
+    assert list(df.columns) == ["subject", "criterion", "height_m", "timestep_s", "contactStiffness",
+                                "contactDamping", *ERR, "simulations", "converged", "wall_s"]
+    (r,) = df.to_dict("records")
+    assert (r["subject"], r["criterion"], r["height_m"], r["timestep_s"], r["contactDamping"]) == (
+        "neonate", "peak_accel", 0.3, 1e-4, 3.0)
+    assert r["converged"] and r["simulations"] >= 1 and r["wall_s"] > 0 and abs(r["peak_accel_err_pct"]) < 0.01
+    got = _errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=r["contactStiffness"], C=3.0), _ode(s))
+    assert abs(got["peak_accel_g"]) < 0.02                       # fitted with the damping: measured < 0.01 %
+    assert r["max_compression_err_pct"] == pytest.approx(got["max_compression_mm"], abs=1e-3)
+
+
+def test_evaluate_params_with_and_without_an_engine(spy):
+    s = _scene("neonate", 0.3)
+    (row,) = pf.evaluate_params("neonate", [0.3], DT, contact_stiffness=2e4, contact_damping=3.0)
+    got = _errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=2e4, C=3.0), _ode(s))
+    assert row["peak_accel_err_pct"] == pytest.approx(got["peak_accel_g"], abs=1e-3)   # same sample maxima
+    rows = pf.evaluate_params("neonate", [0.3], DT, 2e4, engine=spy)
+    assert spy.runs == [(2e4, 0.0, {})] and spy._cid is not None and rows[0]["height_m"] == 0.3
+
+
+# ------------------------------------------------------------------------------- restitution
+def test_restitution_defaults():
+    cal = pf.damping_for_restitution("neonate")             # 0.30 m, dt 1e-4, e 0.75, K by curve_lsq
+    assert cal.heights_m == [0.3] and cal.timestep_s == 1e-4 and cal.extra["target_restitution"] == 0.75
+    assert cal.extra["stiffness_criterion"] == "curve_lsq" and cal.converged
+    assert abs(cal.extra["achieved_restitution"] - 0.75) < 1e-3                     # documented tol
+    assert cal.params["contactStiffness"] == pytest.approx(pf.calibrate("neonate").contact_stiffness, rel=1e-12)
+
+
+def test_restitution_above_the_undamped_one_is_refused():
+    s = _scene("neonate", 0.3)
+    with pytest.raises(ValueError) as ei:
+        pf.damping_for_restitution("neonate", 0.3, DT, 0.99999, contact_stiffness=2e4)
+    m = re.fullmatch(r"with contactDamping 0 the restitution is already (0\.\d{4}) < 0\.99999 "
+                     r"\(numerical damping K dt\); reduce the timestep", str(ei.value))
+    assert m, str(ei.value)
+    tr = _sim(s, 2e4)           # undamped rebound from the trajectory: exit speed over impact speed
+    assert float(m.group(1)) == pytest.approx(pf.errors_vs_hertz(tr, s)["rebound_velocity_ratio"], abs=5e-5)
+
+
+def test_restitution_bracket_grows_past_a_low_guess():
+    """e = 0.2 at K = 1e5: the damped-oscillator C is ~1.5x too small (the unilateral contact
+    separates early), so the root lies beyond the first bracket, which must grow to reach it."""
+    cal = pf.damping_for_restitution("neonate", 0.3, DT, 0.2, contact_stiffness=1e5)
+    s = _scene("neonate", 0.3)
+    le = math.log(0.2)
+    C0 = 2 * (-le / math.sqrt(math.pi ** 2 + le ** 2)) * math.sqrt(1e5 * s.mass_kg) - 1e5 * DT
+    assert cal.extra["closed_form_guess_C"] == pytest.approx(C0, rel=1e-12)
+    assert cal.converged and cal.message == "bracketed Brent root on the rebound velocity ratio"
+    assert abs(cal.extra["achieved_restitution"] - 0.2) < 1e-3               # documented tol
+    assert cal.params["contactDamping"] > 1.5 * C0 and cal.evaluations <= 25
+    row = pf.errors_vs_hertz(_sim(s, 1e5, cal.params["contactDamping"]), s)  # re-simulated: same rebound
+    assert row["rebound_velocity_ratio"] == pytest.approx(cal.extra["achieved_restitution"], abs=1e-9)
