@@ -312,12 +312,40 @@ def test_root_fit_budget_returns_the_best_point_so_far(monkeypatch, spy):
 
 
 def test_engine_error_mid_fit_returns_the_best_point(spy):
-    # C = 150 N s/m: the undamped-guess K rebounds, the much softer K the peak root asks for is
-    # overdamped (C > 2 sqrt(K m)) and never separates: "no rebound"
+    # C = 150 N s/m: the undamped-guess K rebounds, the softer K the peak root steps to are
+    # too heavily damped to separate: "no rebound" on the last drop
     cal = pf.calibrate("neonate", [0.3], DT, "peak_accel", contact_damping=150.0, engine=spy)
-    assert not cal.converged and cal.message.startswith("engine error during the fit: pybullet: ")
-    assert "no rebound" in cal.message
-    assert cal.contact_stiffness == pytest.approx(spy.runs[0][0], rel=1e-12) or len(cal.extra["details"]) == 1
+    assert not cal.converged and cal.message.startswith("engine error during the fit: pybullet: no rebound")
+    s = _scene("neonate", 0.3)
+    ok = [k for k, _, _ in spy.runs[:-1]]                  # the drops before the failing one
+    own = [abs(_errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=k, C=150.0), _ode(s))["peak_accel_g"])
+           for k in ok]
+    assert len(ok) >= 2 and cal.contact_stiffness == ok[int(np.argmin(own))]
+
+
+class _FailsOnThird(_Spy):
+    """An engine that breaks down on its third drop."""
+
+    def simulate(self, scene):
+        if len(self.runs) == 2:
+            self.runs.append((self.contact_stiffness, self.contact_damping, None))
+            raise pf.EngineError("engine lost its server")
+        return super().simulate(scene)
+
+
+def test_engine_error_returns_the_best_of_the_drops_that_ran(monkeypatch):
+    real = pf.closed_form_guess
+    monkeypatch.setattr(pf, "closed_form_guess", lambda c, s: real(c, s) / 4)     # pulse 2x too long
+    eng = _FailsOnThird()
+    try:
+        cal = pf.calibrate("neonate", [0.3], DT, "pulse_width", engine=eng)
+    finally:
+        eng.close()
+    assert not cal.converged and cal.message == "engine error during the fit: engine lost its server"
+    s = _scene("neonate", 0.3)
+    Ks = [k for k, _, _ in eng.runs[:2]]
+    own = [abs(_errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=k), _ode(s))["pulse_width_ms"]) for k in Ks]
+    assert Ks[1] > Ks[0] and cal.contact_stiffness == Ks[int(np.argmin(own))] and cal.simulations == 3
 
 
 def test_multi_height_root_criterion_is_a_least_squares_fit():
