@@ -318,8 +318,8 @@ def test_engine_error_mid_fit_returns_the_best_point(spy):
     assert not cal.converged and cal.message.startswith("engine error during the fit: pybullet: no rebound")
     s = _scene("neonate", 0.3)
     ok = [k for k, _, _ in spy.runs[:-1]]                  # the drops before the failing one
-    own = [abs(_errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=k, C=150.0), _ode(s))["peak_accel_g"])
-           for k in ok]
+    peak = _ode(s)["peak_accel_g"]                     # own peak: max force / m of each drop
+    own = [abs(_sim(s, k, 150.0).force_N.max() / s.mass_kg / G / peak - 1) for k in ok]
     assert len(ok) >= 2 and cal.contact_stiffness == ok[int(np.argmin(own))]
 
 
