@@ -430,7 +430,7 @@ def damping_for_restitution(subject: str | DropScene, height_m: float = 0.30, ti
     except _BudgetExhausted:
         best = min(cache, key=lambda c: abs(cache[c]["rebound_velocity_ratio"] - restitution))
         message = f"evaluation budget of {max_evaluations} exhausted"
-    r = ev(best) if best in cache or len(cache) < max_evaluations else cache[min(cache)]
+    r = cache[best]     # best is always an evaluated point: the root (evaluated by the tolerance check) or the best so far
     undamped = cache.get(0.0)
     runner.close()
     return PybulletCalibration(
