@@ -116,6 +116,13 @@ def test_closed_form_guesses_are_the_linear_oscillator_values(subject, h):
                                                                  rel=1e-5)
 
 
+def test_documented_budget_and_tolerance():
+    import inspect
+    # module docstring: "each is limited to max_evaluations (25) parameter evaluations"; 0.01 %
+    assert pf.MAX_EVALUATIONS == 25 and inspect.signature(pf.calibrate).parameters["max_evaluations"].default == 25
+    assert pf.ROOT_FTOL == 1e-4
+
+
 def test_unknown_criterion_messages():
     s = _scene("neonate", 0.3)
     for call in (lambda: pf.closed_form_guess("bogus", s), lambda: pf._check_criterion("bogus"),
@@ -239,23 +246,23 @@ def test_bounded_log_fit_flags_an_optimum_on_a_bound():
 # ---------------------------------------------------------------------- the root-find fits
 @pytest.mark.parametrize("criterion", ["peak_accel", "pulse_width", "max_compression"])
 def test_root_fit_starts_at_the_closed_form_and_steps_by_the_power_law(criterion, spy):
-    s = _scene("neonate", 0.3)
-    cal = pf.calibrate("neonate", [0.3], DT, criterion, engine=spy)
+    s = _scene("neonate", 2.0)
+    cal = pf.calibrate("neonate", [2.0], DT, criterion, engine=spy)
     K0 = _linear_k(s)[criterion]
     Ks = [r[0] for r in spy.runs]
     assert Ks[0] == pytest.approx(K0, rel=1e-5)          # ODE vs engine closed form: < 1e-6
     # second point: K0 (1 + e0)^(-1.2 / p), p = 1/2 for the peak, -1/2 otherwise (overshoot 20 %)
-    e0 = _errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=Ks[0]), _ode(s))[METRIC[criterion]] / 100
+    e0 = _errors(pb_drop(s.mass_kg, s.head.radius_m, 2.0, DT, K=Ks[0]), _ode(s))[METRIC[criterion]] / 100
     p = 0.5 if criterion == "peak_accel" else -0.5
-    # the test's pulse crossings differ from the engine's by ~0.3 % of the pulse: 2e-2 in K
-    assert Ks[1] == pytest.approx(K0 * (1 + e0) ** (-1.2 / p), rel=2e-2 if criterion == "pulse_width" else 1e-3)
+    # the test's loop and the engine agree to ~1e-11 here (same steps, linear crossings)
+    assert Ks[1] == pytest.approx(K0 * (1 + e0) ** (-1.2 / p), rel=1e-6)
     assert cal.converged and cal.message == "bracketed Brent root (|criterion error| < 0.01 %)"
     assert abs(cal.achieved[0][pf._ERR_OF[criterion]]) < 0.01                       # ROOT_FTOL, 0.01 %
     assert cal.simulations == cal.evaluations == len(Ks) and cal.mode == "single_height"
     assert cal.contact_stiffness == Ks[-1] and spy.runs[-1][1] == 0.0
     # the test's own loop at the fitted K meets the criterion (own crossings: 0.5 % for the pulse)
-    got = _errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=cal.contact_stiffness), _ode(s))
-    assert abs(got[METRIC[criterion]]) < (0.5 if criterion == "pulse_width" else 0.02)
+    got = _errors(pb_drop(s.mass_kg, s.head.radius_m, 2.0, DT, K=cal.contact_stiffness), _ode(s))
+    assert abs(got[METRIC[criterion]]) < 0.02          # 0.01 % criterion + the loops' ~1e-9 % difference
     assert spy.client_id == spy._cid and spy._cid is not None          # a passed engine is left open
 
 
@@ -374,8 +381,8 @@ def test_stiffness_law_defaults_and_record():
     for f in law["fits"]:
         assert set(f) == {"height_m", "v0_mps", "contactStiffness", "converged", "simulations", *ERR}
         assert f["v0_mps"] == pytest.approx(math.sqrt(2 * G * f["height_m"]), rel=1e-12)
-        dev = abs(law["c"] * f["v0_mps"] ** law["p"] / f["contactStiffness"] - 1) * 100
-        assert dev <= law["max_law_deviation_pct"] + 1e-9
+    devs = [abs(law["c"] * f["v0_mps"] ** law["p"] / f["contactStiffness"] - 1) * 100 for f in law["fits"]]
+    assert max(devs) == pytest.approx(law["max_law_deviation_pct"], rel=1e-9)
     assert 0.3 < law["p"] < 0.5 and law["max_law_deviation_pct"] < 2.0      # test_pybullet's claim
 
 
@@ -420,12 +427,12 @@ def test_tuned_single_height_record_and_engine():
 
 
 def test_tuned_speed_law_record_and_engine():
-    a, b = _scene("neonate", 0.15), _scene("neonate", 2.0)
-    eng, params = pf.tuned([b, a], DT)
+    a, b, c6 = _scene("neonate", 0.15), _scene("neonate", 2.0), _scene("neonate", 0.6)
+    eng, params = pf.tuned([b, a, c6, a], DT)
     try:
         assert isinstance(eng, pf._SpeedLawPybullet)
         law = eng.law
-        assert [f["height_m"] for f in law["fits"]] == [0.15, 2.0] and law["timestep_s"] == DT
+        assert [f["height_m"] for f in law["fits"]] == [0.15, 0.6, 2.0] and law["timestep_s"] == DT
         assert set(params) == {"engine", "criterion", "contactDamping", "mode", "contactStiffness", "converged",
                                "simulations", "worst_err_pct", "max_law_deviation_pct", *_common(a)}
         assert (params["engine"], params["criterion"], params["mode"], params["contactDamping"]) == (
@@ -434,11 +441,12 @@ def test_tuned_speed_law_record_and_engine():
         c, p = law["c"], law["p"]
         assert params["contactStiffness"] == f"contactStiffness = {c:.6g} * v0^{p:.4f} (N/m, v0 in m/s)"
         assert params["converged"] is True and params["simulations"] == sum(f["simulations"] for f in law["fits"])
-        # two heights: the law passes through both fitted K (deviation ~0)
-        assert params["max_law_deviation_pct"] == round(law["max_law_deviation_pct"], 3) < 1e-3
+        dev = max(abs(c * f["v0_mps"] ** p / f["contactStiffness"] - 1) for f in law["fits"]) * 100
+        assert params["max_law_deviation_pct"] == pytest.approx(dev, abs=5e-4)    # rounded to 3 decimals
+        assert params["max_law_deviation_pct"] == round(dev, 3) and dev > 0.01
         worst = max(abs(f[k]) for f in law["fits"] for k in ERR[:3])
         assert params["worst_err_pct"] == pytest.approx(worst, abs=5e-4)         # rounded to 3 decimals
-        for s in (a, b):
+        for s in (a, b, c6):
             K = eng.simulate(s).info["contactStiffness"]
             assert K == pytest.approx(c * math.sqrt(2 * G * s.drop_height_m) ** p, rel=1e-12)
     finally:
@@ -487,8 +495,16 @@ def test_evaluate_params_with_and_without_an_engine(spy):
 
 
 # ------------------------------------------------------------------------------- restitution
-def test_restitution_defaults():
+def test_restitution_defaults(monkeypatch):
+    made = []
+
+    class Rec(PybulletEngine):
+        def __init__(self, *a, **kw):
+            super().__init__(*a, **kw)
+            made.append(self)
+    monkeypatch.setattr(pf, "PybulletEngine", Rec)
     cal = pf.damping_for_restitution("neonate")             # 0.30 m, dt 1e-4, e 0.75, K by curve_lsq
+    assert cal.params["lateralFriction"] == 0.5 and [e.lateral_friction for e in made] == [0.5, 0.5]
     assert cal.heights_m == [0.3] and cal.timestep_s == 1e-4 and cal.extra["target_restitution"] == 0.75
     assert cal.extra["stiffness_criterion"] == "curve_lsq" and cal.converged
     assert abs(cal.extra["achieved_restitution"] - 0.75) < 1e-3                     # documented tol

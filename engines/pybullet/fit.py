@@ -480,7 +480,7 @@ def tuned(scenes, timestep_s: float):
     """Linear contactStiffness, least squares on a(t): ``(engine, params)``. One height: a
     single fit; several: a fit per height and the law K = c v0^p (one linear K over
     0.15-2 m drifts by 8-19 % RMS, so the speed law is what is exported and run)."""
-    base = scenes[0].with_settings(timestep_s=timestep_s)
+    base = scenes[0]       # its head and surface; every fit runs scenes_for(base, ..., timestep_s)
     hs = scene_heights(scenes)
     common = {"engine": "pybullet", "subject": base.head.name, "surface": base.surface.name, "criterion": "curve_lsq",
               "timestep_s": timestep_s, "mass_kg": base.mass_kg, "contact_stiffness_N_per_m1.5": base.stiffness_N_per_m1p5,
@@ -671,7 +671,7 @@ def tuned_dissipative(scenes, timestep_s: float, restitution: float, damping_for
                       scheduled_mode: bool = False):
     """``(engine, params)`` tuned to the Hunt–Crossley reference: linear K and C fitted together
     per height (speed laws over several heights), or the scheduled mode with the HC factor."""
-    base = scenes[0].with_settings(timestep_s=timestep_s)
+    base = scenes[0]       # its head and surface; every fit runs scenes_for(base, ..., timestep_s)
     hs = scene_heights(scenes)
     common = {"subject": base.head.name, "surface": base.surface.name, "timestep_s": timestep_s,
               "mass_kg": base.mass_kg, "contact_stiffness_N_per_m1.5": base.stiffness_N_per_m1p5,
