@@ -535,3 +535,234 @@ def test_restitution_bracket_grows_past_a_low_guess():
     assert cal.params["contactDamping"] > 1.5 * C0 and cal.evaluations <= 25
     row = pf.errors_vs_hertz(_sim(s, 1e5, cal.params["contactDamping"]), s)  # re-simulated: same rebound
     assert row["rebound_velocity_ratio"] == pytest.approx(cal.extra["achieved_restitution"], abs=1e-9)
+
+
+# ------------------------------------------------------------- dissipative (Hunt-Crossley) targets
+def _hc_ode(s, alpha):
+    """peak (g), pulse (ms), compression (mm), rebound ratio of m x'' = m g - k x^1.5 (1 + alpha x')."""
+    m, k = s.mass_kg, s.stiffness_N_per_m1p5
+
+    def force(x, u):
+        return k * max(x, 0.0) ** 1.5 * (1 + alpha * u)
+
+    def end(t, y):
+        return y[0]
+    end.terminal, end.direction = True, -1
+    sol = solve_ivp(lambda t, y: [y[1], G - force(y[0], y[1]) / m], (0, 1.0), [0.0, s.v0_mps], method="DOP853",
+                    rtol=1e-12, atol=[1e-15, 1e-12], events=[end], dense_output=True)
+    tau = float(sol.t_events[0][-1])
+    t = np.linspace(0, tau, 20001)
+    x, u = sol.sol(t)
+    F = np.array([force(a, b) for a, b in zip(x, u)])
+    return {"peak_accel_g": F.max() / m / G, "pulse_width_ms": tau * 1e3, "max_compression_mm": x.max() * 1e3,
+            "rebound": -float(sol.y_events[0][-1][1]) / s.v0_mps}
+
+
+def _own_rebound(tr, s):
+    """Exit speed (linear in the step that crosses x = 0 outwards) over the impact speed."""
+    i = np.flatnonzero(tr.x_m > 0)[-1]
+    f = tr.x_m[i] / (tr.x_m[i] - tr.x_m[i + 1])
+    return -(tr.v_mps[i] + f * (tr.v_mps[i + 1] - tr.v_mps[i])) / s.v0_mps
+
+
+DISS_KEYS = {"height_m", *ERR, "rebound_velocity_ratio", "reference_restitution", "restitution_err",
+             "damping_alpha_s_per_m"}
+
+
+def test_documented_dissipative_tolerances():
+    assert (pf.RESTITUTION_TOL, pf.TOL_DISSIPATIVE_PCT, pf.W_RESTITUTION) == (0.02, 2.0, 10.0)
+
+
+def test_dissipative_reference_is_the_hunt_crossley_ode():
+    s = _scene("neonate", 0.3)
+    tr, mh = pf.dissipative_reference(s, 0.6, "hunt_crossley")
+    alpha = 3 * (1 - 0.6) / (2 * s.v0_mps)                                 # Hunt & Crossley 1975
+    assert tr.info["dissipation"]["damping_alpha_s_per_m"] == pytest.approx(alpha, rel=1e-12)
+    want = _hc_ode(s, alpha)
+    for q in ("peak_accel_g", "pulse_width_ms", "max_compression_mm"):   # dense ODE vs the engine's events
+        assert mh[q] == pytest.approx(want[q], rel=1e-6), q
+    assert mh["rebound_velocity_ratio"] == pytest.approx(want["rebound"], rel=1e-8)
+    assert pf.dissipative_reference(s, 0.6, "hunt_crossley")[0] is tr                      # cached
+    tr2, mh2 = pf.dissipative_reference(s, 0.6)                       # default "exact": e achieved exactly
+    assert mh2["rebound_velocity_ratio"] == pytest.approx(0.6, abs=1e-9)
+    assert _hc_ode(s, tr2.info["dissipation"]["damping_alpha_s_per_m"])["rebound"] == pytest.approx(0.6, abs=1e-8)
+
+
+def test_errors_vs_dissipative_row_against_the_tests_own_measurements():
+    s = _scene("neonate", 0.3)
+    tr = _sim(s, 2e4, 15.0)
+    row = pf.errors_vs_dissipative(tr, s, 0.6, "hunt_crossley")
+    assert set(row) == DISS_KEYS and row["height_m"] == 0.3
+    alpha = 3 * (1 - 0.6) / (2 * s.v0_mps)
+    want = _hc_ode(s, alpha)
+    got = _measure(np.concatenate([[-DT], tr.t_s]), np.concatenate([[-s.v0_mps * DT], tr.x_m]),
+                   np.concatenate([[0.0], tr.force_N]), s.mass_kg)
+    for q, e in _errors(got, {q: want[q] for q in got}).items():
+        key = q.replace("_g", "").replace("_ms", "").replace("_mm", "") + "_err_pct"
+        assert row[key] == pytest.approx(e, abs=0.5 if q == "pulse_width_ms" else 1e-3), q   # pulse: crossings
+    assert row["reference_restitution"] == pytest.approx(want["rebound"], rel=1e-8)
+    assert row["rebound_velocity_ratio"] == pytest.approx(_own_rebound(tr, s), abs=2e-3)    # gravity over a step
+    assert row["restitution_err"] == pytest.approx(row["rebound_velocity_ratio"] - want["rebound"], abs=1e-8)
+    assert row["damping_alpha_s_per_m"] == pytest.approx(alpha, rel=1e-12)
+    assert 0 < row["curve_rms_pct"] < 100
+
+
+def test_diss_ok_thresholds_are_inclusive_and_ignore_the_curve():
+    def r(pk=0.0, pw=0.0, mc=0.0, re=0.0):
+        return {"peak_accel_err_pct": pk, "pulse_width_err_pct": pw, "max_compression_err_pct": mc,
+                "curve_rms_pct": 50.0, "restitution_err": re}
+    assert pf._diss_ok([r(pk=-2.0, re=0.02)]) == (True, 2.0, 0.02)
+    assert pf._diss_ok([r(pw=1.0), r(mc=-2.01)]) == (False, 2.01, 0.0)
+    assert pf._diss_ok([r(re=-0.021), r(pk=0.5)]) == (False, 0.5, 0.021)
+
+
+@pytest.fixture(scope="module")
+def diss_fit():
+    """calibrate_dissipative on neonate 0.3 m, e 0.75 (exact), every drop recorded."""
+    made = []
+
+    class Rec(_Spy):
+        def __init__(self, *a, **kw):
+            super().__init__(*a, **kw)
+            made.append(self)
+    mp = pytest.MonkeyPatch()
+    mp.setattr(pf, "PybulletEngine", Rec)
+    try:
+        res = pf.calibrate_dissipative(_scene("neonate", 0.3), 0.75)
+    finally:
+        mp.undo()
+    return res, made
+
+
+def test_calibrate_dissipative_start_and_record(diss_fit):
+    res, made = diss_fit
+    s = _scene("neonate", 0.3)
+    k = _linear_k(s)
+    K0 = math.sqrt(k["peak_accel"] * k["pulse_width"])           # elastic curve_lsq closed form
+    le = math.log(0.75)
+    C0 = 2 * (-le / math.sqrt(math.pi ** 2 + le ** 2)) * math.sqrt(K0 * s.mass_kg) - K0 * DT
+    (eng,) = made
+    assert eng.runs[0][:2] == (pytest.approx(K0, rel=1e-5), pytest.approx(C0, rel=1e-5)) and eng._cid is None
+    assert set(res) == {"height_m", "v0_mps", "contactStiffness", "contactDamping", "converged", "simulations",
+                        "message"} | DISS_KEYS
+    assert res["height_m"] == 0.3 and res["v0_mps"] == pytest.approx(math.sqrt(2 * G * 0.3), rel=1e-12)
+    assert res["simulations"] == len(eng.runs) <= 60                     # default budget 60
+    K, C = res["contactStiffness"], res["contactDamping"]
+    assert (K, C) in [(pytest.approx(a, rel=1e-12), pytest.approx(b, rel=1e-12)) for a, b, _ in eng.runs]
+    # the test's own drop at (K, C) against its own Hunt-Crossley ODE
+    tr = _sim(s, K, C)
+    alpha = pf.dissipative_reference(s, 0.75)[0].info["dissipation"]["damping_alpha_s_per_m"]
+    want = _hc_ode(s, alpha)
+    assert want["rebound"] == pytest.approx(0.75, abs=1e-8)              # the "exact" alpha, checked by the ODE
+    assert abs(_own_rebound(tr, s) - 0.75) < 0.02                        # RESTITUTION_TOL met (weight 10)
+    peak = tr.force_N.max() / s.mass_kg / G / want["peak_accel_g"] * 100 - 100
+    assert res["peak_accel_err_pct"] == pytest.approx(peak, abs=1e-3)
+    # a linear spring misses the Hunt-Crossley peak by > 2 %: not converged, and the message says why
+    worst = max(abs(res[q]) for q in ERR[:3])
+    assert not res["converged"] and worst > 2.0
+    m = re.fullmatch(r"least_squares: .*; worst \|err\| ([0-9.]+) % \(tol 2\.0 %\), \|restitution err\| "
+                     r"([0-9.]+) \(tol 0\.02\)", res["message"])
+    assert m and float(m.group(1)) == pytest.approx(worst, abs=6e-4)
+    assert float(m.group(2)) == pytest.approx(abs(res["restitution_err"]), abs=6e-5)
+
+
+def test_calibrate_dissipative_budget():
+    res = pf.calibrate_dissipative(_scene("neonate", 0.3), 0.75, max_evaluations=3)
+    assert res["simulations"] == 3 and not res["converged"]
+    assert res["message"].startswith("evaluation budget 3 exhausted; best point so far; worst |err| ")
+
+
+def test_dissipative_law_one_height_and_its_engine():
+    s = _scene("neonate", 0.3)
+    law = pf.dissipative_law(s, [0.3], DT, 0.75)
+    (f,) = law["fits"]
+    assert law["simulations"] == f["simulations"] and law["converged"] == f["converged"]
+    for name, key in (("stiffness", "contactStiffness"), ("damping", "contactDamping")):
+        L = law[name]
+        assert L["p"] == 0.0 and L["c"] == pytest.approx(f[key], rel=1e-12) and L["max_law_deviation_pct"] < 1e-9
+        assert L["law"] == f"{key} = {L['c']:.6g} * v0^0.0000 (v0 in m/s)"
+    eng = pf._DissipativeLinearPybullet({"stiffness": {"c": 3e4, "p": 0.4}, "damping": {"c": 10.0, "p": 0.2}})
+    try:
+        assert eng.name == "pybullet" and eng.engine.contact_stiffness == 3e4
+        info = eng.simulate(_scene("neonate", 0.6)).info
+        v = math.sqrt(2 * G * 0.6)
+        assert info["contactStiffness"] == pytest.approx(3e4 * v ** 0.4, rel=1e-12)
+        assert info["contactDamping"] == pytest.approx(10.0 * v ** 0.2, rel=1e-12)
+    finally:
+        eng.engine.close()
+
+
+def test_hunt_crossley_schedule_values_and_floor():
+    from hertz_head_drop.engines.pybullet.drop import hertz_schedule
+    k, m = 177905.2, 0.534
+    sch = pf.hunt_crossley_schedule(k, m, 0.25)
+    base = hertz_schedule(k, m, 9.81)
+    for x, u in ((2e-3, 1.5), (8e-3, -1.0), (1e-8, 2.4)):
+        assert sch(x, u, DT) == pytest.approx(base(x, u, DT) * (1 + 0.25 * u), rel=1e-12)
+    assert sch(5e-3, -10.0, DT) == pytest.approx(base(5e-3, -10.0, DT) * 1e-9, rel=1e-12)   # 1 + alpha u < 0
+    assert sch.__name__ == "hunt_crossley_schedule(k=177905, alpha=0.25)"
+    moon = pf.hunt_crossley_schedule(k, m, 0.25, g=1.62)
+    assert moon(5e-3, 1.0, DT) == pytest.approx(hertz_schedule(k, m, 1.62)(5e-3, 1.0, DT) * 1.25, rel=1e-12)
+
+
+def test_tuned_dissipative_scheduled_record_and_engine():
+    s = _scene("neonate", 0.3)
+    eng, params = pf.tuned_dissipative([s], DT, 0.6, "hunt_crossley", scheduled_mode=True)
+    try:
+        assert isinstance(eng, pf._DissipativeScheduledPybullet) and eng.name == "pybullet_scheduled"
+        alpha = 3 * (1 - 0.6) / (2 * s.v0_mps)
+        assert eng.alpha(s) == pytest.approx(alpha, rel=1e-12)
+        (row,) = params.pop("achieved")
+        assert params == {"subject": "neonate", "surface": "aluminium", "timestep_s": DT, "mass_kg": 0.534,
+                          "contact_stiffness_N_per_m1.5": s.stiffness_N_per_m1p5,
+                          "restitution": {"target": 0.6, "damping_formula": "hunt_crossley"},
+                          "engine": "pybullet_scheduled", "mode": "scheduled",
+                          "schedule": "contactStiffness = K_hertz (1 + alpha u) each step, contactDamping 0",
+                          "converged": True, "simulations": 1, "worst_err_pct": params["worst_err_pct"],
+                          "worst_restitution_err": params["worst_restitution_err"]}
+        tr = eng.simulate(s)
+        assert tr.info["schedule"] == f"hunt_crossley_schedule(k={s.stiffness_N_per_m1p5:g}, alpha={alpha:g})"
+        want = _hc_ode(s, alpha)
+        got = _measure(np.concatenate([[-DT], tr.t_s]), np.concatenate([[-s.v0_mps * DT], tr.x_m]),
+                       np.concatenate([[0.0], tr.force_N]), s.mass_kg)
+        err = _errors(got, {q: want[q] for q in got})
+        # the 2 % claim, measured by the test (pulse crossings interpolated: +0.5 pp)
+        assert abs(err["peak_accel_g"]) <= 2.0 and abs(err["max_compression_mm"]) <= 2.0
+        assert abs(err["pulse_width_ms"]) <= 2.5
+        assert abs(_own_rebound(tr, s) - want["rebound"]) <= 0.02
+        worst = max(abs(row[q]) for q in ERR[:3])
+        assert params["worst_err_pct"] == round(worst, 3) and params["worst_err_pct"] == pytest.approx(
+            max(abs(err["peak_accel_g"]), abs(err["max_compression_mm"])), abs=0.5)
+        assert params["worst_restitution_err"] == round(abs(row["restitution_err"]), 4)
+    finally:
+        eng.engine.close()
+
+
+def test_tuned_dissipative_speed_law_record():
+    a, b = _scene("neonate", 0.15), _scene("neonate", 2.0)
+    eng, params = pf.tuned_dissipative([b, a], DT, 0.75)
+    try:
+        law = eng.law
+        fits = params["achieved"]
+        assert fits is law["fits"] and [f["height_m"] for f in fits] == [0.15, 2.0]
+        assert (params["engine"], params["mode"], params["restitution"]) == (
+            "pybullet", "speed_law", {"target": 0.75, "damping_formula": "exact"})
+        assert params["subject"] == "neonate" and params["timestep_s"] == DT and params["mass_kg"] == 0.534
+        for name, key in (("stiffness", "contactStiffness"), ("damping", "contactDamping")):
+            c, p = law[name]["c"], law[name]["p"]
+            assert params[key] == f"{key} = {c:.6g} * v0^{p:.4f} (v0 in m/s)"
+            for f in fits:                                      # two heights: the law passes through both
+                assert c * f["v0_mps"] ** p == pytest.approx(f[key], rel=1e-9)
+        worst = max(abs(f[q]) for f in fits for q in ERR[:3])
+        worst_e = max(abs(f["restitution_err"]) for f in fits)
+        assert params["worst_err_pct"] == round(worst, 3) and params["worst_restitution_err"] == round(worst_e, 4)
+        assert params["converged"] is (worst <= 2.0 and worst_e <= 0.02)
+        assert params["simulations"] == sum(f["simulations"] for f in fits)
+        for s in (a, b):
+            info = eng.simulate(s).info
+            assert info["contactStiffness"] == pytest.approx(law["stiffness"]["c"] * s.v0_mps ** law["stiffness"]["p"],
+                                                             rel=1e-12)
+    finally:
+        eng.engine.close()
+    _, one = pf.tuned_dissipative([a], DT, 0.75)
+    assert one["mode"] == "single_height"
