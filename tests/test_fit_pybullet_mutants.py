@@ -569,8 +569,11 @@ DISS_KEYS = {"height_m", *ERR, "rebound_velocity_ratio", "reference_restitution"
              "damping_alpha_s_per_m"}
 
 
-def test_documented_dissipative_tolerances():
+def test_documented_dissipative_tolerances_and_defaults():
+    import inspect
     assert (pf.RESTITUTION_TOL, pf.TOL_DISSIPATIVE_PCT, pf.W_RESTITUTION) == (0.02, 2.0, 10.0)
+    assert inspect.signature(pf.calibrate_dissipative).parameters["max_evaluations"].default == 60
+    assert inspect.signature(pf.damping_for_restitution).parameters["tol"].default == 1e-3
 
 
 def test_dissipative_reference_is_the_hunt_crossley_ode():
@@ -660,16 +663,26 @@ def test_calibrate_dissipative_start_and_record(diss_fit):
     # a linear spring misses the Hunt-Crossley peak by > 2 %: not converged, and the message says why
     worst = max(abs(res[q]) for q in ERR[:3])
     assert not res["converged"] and worst > 2.0
-    m = re.fullmatch(r"least_squares: .*; worst \|err\| ([0-9.]+) % \(tol 2\.0 %\), \|restitution err\| "
-                     r"([0-9.]+) \(tol 0\.02\)", res["message"])
+    m = re.fullmatch(r"least_squares: .*; worst \|err\| (\d+\.\d{3}) % \(tol 2\.0 %\), \|restitution err\| "
+                     r"(\d\.\d{4}) \(tol 0\.02\)", res["message"])
     assert m and float(m.group(1)) == pytest.approx(worst, abs=6e-4)
     assert float(m.group(2)) == pytest.approx(abs(res["restitution_err"]), abs=6e-5)
 
 
-def test_calibrate_dissipative_budget():
+def test_calibrate_dissipative_budget(monkeypatch):
     res = pf.calibrate_dissipative(_scene("neonate", 0.3), 0.75, max_evaluations=3)
     assert res["simulations"] == 3 and not res["converged"]
     assert res["message"].startswith("evaluation budget 3 exhausted; best point so far; worst |err| ")
+    # e = 0.98: 2 zeta sqrt(K m) < K dt, so the start is the floor C = 1e-3 (ln C must exist)
+    made = []
+
+    class Rec(_Spy):
+        def __init__(self, *a, **kw):
+            super().__init__(*a, **kw)
+            made.append(self)
+    monkeypatch.setattr(pf, "PybulletEngine", Rec)
+    pf.calibrate_dissipative(_scene("neonate", 0.3), 0.98, max_evaluations=1)
+    assert made[0].runs[0][1] == pytest.approx(1e-3, rel=1e-9)
 
 
 def test_dissipative_law_one_height_and_its_engine():
@@ -707,15 +720,15 @@ def test_hunt_crossley_schedule_values_and_floor():
 
 def test_tuned_dissipative_scheduled_record_and_engine():
     s = _scene("neonate", 0.3)
-    eng, params = pf.tuned_dissipative([s], DT, 0.6, "hunt_crossley", scheduled_mode=True)
+    eng, params = pf.tuned_dissipative([s], DT, 0.75, "hunt_crossley", scheduled_mode=True)
     try:
         assert isinstance(eng, pf._DissipativeScheduledPybullet) and eng.name == "pybullet_scheduled"
-        alpha = 3 * (1 - 0.6) / (2 * s.v0_mps)
+        alpha = 3 * (1 - 0.75) / (2 * s.v0_mps)
         assert eng.alpha(s) == pytest.approx(alpha, rel=1e-12)
         (row,) = params.pop("achieved")
         assert params == {"subject": "neonate", "surface": "aluminium", "timestep_s": DT, "mass_kg": 0.534,
                           "contact_stiffness_N_per_m1.5": s.stiffness_N_per_m1p5,
-                          "restitution": {"target": 0.6, "damping_formula": "hunt_crossley"},
+                          "restitution": {"target": 0.75, "damping_formula": "hunt_crossley"},
                           "engine": "pybullet_scheduled", "mode": "scheduled",
                           "schedule": "contactStiffness = K_hertz (1 + alpha u) each step, contactDamping 0",
                           "converged": True, "simulations": 1, "worst_err_pct": params["worst_err_pct"],
@@ -733,32 +746,43 @@ def test_tuned_dissipative_scheduled_record_and_engine():
         worst = max(abs(row[q]) for q in ERR[:3])
         assert params["worst_err_pct"] == round(worst, 3) and params["worst_err_pct"] == pytest.approx(
             max(abs(err["peak_accel_g"]), abs(err["max_compression_mm"])), abs=0.5)
-        assert params["worst_restitution_err"] == round(abs(row["restitution_err"]), 4)
+        assert params["worst_restitution_err"] == round(abs(row["restitution_err"]), 4) > 0
+        # on the Moon: the schedule is built with the scene's gravity (exactly the hand-built one's drop)
+        moon = s.with_(gravity_mps2=1.62)
+        a_moon = eng.alpha(moon)
+        with PybulletEngine(schedule=pf.hunt_crossley_schedule(s.stiffness_N_per_m1p5, 0.534, a_moon, g=1.62)) as ref:
+            np.testing.assert_array_equal(eng.simulate(moon).x_m, ref.simulate(moon).x_m)
     finally:
         eng.engine.close()
 
 
 def test_tuned_dissipative_speed_law_record():
-    a, b = _scene("neonate", 0.15), _scene("neonate", 2.0)
-    eng, params = pf.tuned_dissipative([b, a], DT, 0.75)
+    a, b, c6 = _scene("neonate", 0.15), _scene("neonate", 2.0), _scene("neonate", 0.6)
+    eng, params = pf.tuned_dissipative([b, a, c6], DT, 0.75, "hunt_crossley")
     try:
         law = eng.law
         fits = params["achieved"]
-        assert fits is law["fits"] and [f["height_m"] for f in fits] == [0.15, 2.0]
+        assert fits is law["fits"] and [f["height_m"] for f in fits] == [0.15, 0.6, 2.0]
         assert (params["engine"], params["mode"], params["restitution"]) == (
-            "pybullet", "speed_law", {"target": 0.75, "damping_formula": "exact"})
+            "pybullet", "speed_law", {"target": 0.75, "damping_formula": "hunt_crossley"})
+        for f in fits:                                          # fitted to the Hunt-Crossley 1975 alpha
+            assert f["damping_alpha_s_per_m"] == pytest.approx(3 * 0.25 / (2 * f["v0_mps"]), rel=1e-12)
         assert params["subject"] == "neonate" and params["timestep_s"] == DT and params["mass_kg"] == 0.534
         for name, key in (("stiffness", "contactStiffness"), ("damping", "contactDamping")):
             c, p = law[name]["c"], law[name]["p"]
             assert params[key] == f"{key} = {c:.6g} * v0^{p:.4f} (v0 in m/s)"
-            for f in fits:                                      # two heights: the law passes through both
-                assert c * f["v0_mps"] ** p == pytest.approx(f[key], rel=1e-9)
+            v = np.array([f["v0_mps"] for f in fits])
+            y = np.array([f[key] for f in fits])
+            pp, lc = np.polyfit(np.log(v), np.log(y), 1)                 # the test's own log-log fit
+            assert (p, c) == (pytest.approx(pp, rel=1e-9), pytest.approx(math.exp(lc), rel=1e-9))
+            dev = 100 * np.max(np.abs(c * v ** p / y - 1))
+            assert law[name]["max_law_deviation_pct"] == pytest.approx(dev, rel=1e-9) and dev > 1e-3
         worst = max(abs(f[q]) for f in fits for q in ERR[:3])
         worst_e = max(abs(f["restitution_err"]) for f in fits)
         assert params["worst_err_pct"] == round(worst, 3) and params["worst_restitution_err"] == round(worst_e, 4)
         assert params["converged"] is (worst <= 2.0 and worst_e <= 0.02)
         assert params["simulations"] == sum(f["simulations"] for f in fits)
-        for s in (a, b):
+        for s in (a, b, c6):
             info = eng.simulate(s).info
             assert info["contactStiffness"] == pytest.approx(law["stiffness"]["c"] * s.v0_mps ** law["stiffness"]["p"],
                                                              rel=1e-12)
