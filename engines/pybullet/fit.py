@@ -251,9 +251,8 @@ def calibrate(subject: str | DropScene, heights_m: Sequence[float] = (0.30,), ti
 
             a, fa = logK0, f(logK0)
             # power-law step to the other side (overshoot 20 % in the log step)
+            # (|fa| >= ROOT_FTOL here, else f raised _Done, so |step| >= 2.4 log1p(ROOT_FTOL) > 0: no floor needed)
             step = -math.log1p(fa) / expo * 1.2 if fa > -0.9 else math.log(4.0) * (1 if expo > 0 else -1)
-            if abs(step) < 1e-4:
-                step = math.copysign(1e-4, step)
             b, fb = a + step, f(a + step)
             while fa * fb > 0:
                 a, fa = b, fb
