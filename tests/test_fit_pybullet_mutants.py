@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import re
+import time
 import warnings
 
 import numpy as np
@@ -93,7 +94,10 @@ def spy():
 @pytest.fixture(scope="module")
 def lsq():
     """calibrate with every default: neonate, 0.30 m, dt 1e-4, curve_lsq, C 0, friction 0.5, 25, aluminium."""
-    return pf.calibrate("neonate")
+    t0 = time.perf_counter()
+    cal = pf.calibrate("neonate")
+    cal.elapsed = time.perf_counter() - t0
+    return cal
 
 
 # ------------------------------------------------------------------ references and closed forms
@@ -176,6 +180,7 @@ def test_default_calibration_record(lsq):
     assert (lsq.criterion, lsq.mode, lsq.subject, lsq.timestep_s, lsq.heights_m) == (
         "curve_lsq", "single_height", "neonate", 1e-4, [0.3])
     assert lsq.converged and lsq.simulations == lsq.evaluations and 3 <= lsq.simulations <= 25
+    assert 0 < lsq.wall_s <= lsq.elapsed
     lo, hi = k["pulse_width"] / 1.3, k["peak_accel"] * 1.3       # the documented bracket
     assert lsq.message == f"bounded Brent in log K on [{lo:.4g}, {hi:.4g}] N/m: Solution found."
     assert set(lsq.extra) == {"closed_form_guess_N_per_m", "pybullet_version", "details"}
@@ -229,6 +234,12 @@ def test_multi_height_curve_lsq_bracket_spans_every_height():
     assert cal.message == f"bounded Brent in log K on [{lo:.4g}, {hi:.4g}] N/m: Solution found."
     assert cal.mode == "multi_height" and cal.simulations == 2 * cal.evaluations and cal.heights_m == [0.15, 2.0]
     assert [r["height_m"] for r in cal.achieved] == [0.15, 2.0] and cal.converged
+    # least squares of the test's own RMS over both heights: +-3 % in K raises it (measured >= 0.05 pp)
+    K = cal.contact_stiffness
+
+    def rms(k):
+        return math.sqrt(np.mean([_own_rms(_sim(x, k), x) ** 2 for x in (a, b)]))
+    assert rms(K * 1.03) > rms(K) < rms(K / 1.03)
 
 
 def test_bounded_log_fit_flags_an_optimum_on_a_bound():
@@ -307,15 +318,16 @@ def test_root_fit_recovers_from_a_start_far_off(monkeypatch, spy, criterion):
     assert cal.simulations <= 25
 
 
-def test_root_fit_budget_returns_the_best_point_so_far(monkeypatch, spy):
+@pytest.mark.parametrize("factor", [1 / 4, 4.0])     # pulse 2x too long (then -13 %), half (then +15 %)
+def test_root_fit_budget_returns_the_best_point_so_far(monkeypatch, spy, factor):
     real = pf.closed_form_guess
-    monkeypatch.setattr(pf, "closed_form_guess", lambda c, s: real(c, s) / 4)     # pulse 2x too long
+    monkeypatch.setattr(pf, "closed_form_guess", lambda c, s: real(c, s) * factor)
     cal = pf.calibrate("neonate", [0.3], DT, "pulse_width", max_evaluations=2, engine=spy)
     assert not cal.converged and cal.message == "evaluation budget of 2 exhausted; best point so far returned"
     s = _scene("neonate", 0.3)
     Ks = [r[0] for r in spy.runs]
     own = [abs(_errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=k), _ode(s))["pulse_width_ms"]) for k in Ks]
-    assert len(Ks) == 2 and Ks[1] > Ks[0] and cal.contact_stiffness == pytest.approx(Ks[int(np.argmin(own))], rel=1e-12)
+    assert len(Ks) == 2 and (Ks[1] > Ks[0]) == (factor < 1) and cal.contact_stiffness == pytest.approx(Ks[int(np.argmin(own))], rel=1e-12)
 
 
 def test_engine_error_mid_fit_returns_the_best_point(spy):
@@ -384,6 +396,22 @@ def test_stiffness_law_defaults_and_record():
     devs = [abs(law["c"] * f["v0_mps"] ** law["p"] / f["contactStiffness"] - 1) * 100 for f in law["fits"]]
     assert max(devs) == pytest.approx(law["max_law_deviation_pct"], rel=1e-9)
     assert 0.3 < law["p"] < 0.5 and law["max_law_deviation_pct"] < 2.0      # test_pybullet's claim
+
+
+def test_stiffness_law_passes_criterion_damping_and_surface():
+    law = pf.stiffness_law("neonate", (0.3, 0.6), DT, "peak_accel", contact_damping=5.0, surface="steel")
+    assert law["criterion"] == "peak_accel" and law["converged"]
+    for f in law["fits"]:
+        s = registry.drop("neonate", "steel", f["height_m"], settings=EngineSettings(timestep_s=DT))
+        got = _errors(pb_drop(s.mass_kg, s.head.radius_m, f["height_m"], DT, K=f["contactStiffness"], C=5.0), _ode(s))
+        assert abs(got["peak_accel_g"]) < 0.02, f      # the 0.01 % root + the loops' ~1e-9 % difference
+
+
+def test_scheduled_tolerance_is_on_peak_pulse_and_compression_only():
+    cal = pf.scheduled("neonate", (0.3,), DT, "hertz", tol_pct=0.5)
+    # measured: peak/pulse/compression <= 0.02 %, curve RMS ~1.3 % (contact-start alignment)
+    assert cal.converged and cal.message == "every peak/pulse/compression error within 0.5 %"
+    assert cal.achieved[0]["curve_rms_pct"] > 0.5
 
 
 def test_stiffness_for_speed_and_the_speed_law_engine():
@@ -472,8 +500,8 @@ def test_tuned_scheduled_record_and_engine():
 
 
 def test_tradeoff_table():
-    s = _scene("neonate", 0.3)
-    df = pf.tradeoff("neonate", criteria=("peak_accel",), contact_damping=3.0)
+    s = registry.drop("neonate", "steel", 0.3, settings=EngineSettings(timestep_s=DT))
+    df = pf.tradeoff("neonate", criteria=("peak_accel",), contact_damping=3.0, surface="steel")
     assert list(df.columns) == ["subject", "criterion", "height_m", "timestep_s", "contactStiffness",
                                 "contactDamping", *ERR, "simulations", "converged", "wall_s"]
     (r,) = df.to_dict("records")
@@ -509,6 +537,13 @@ def test_restitution_defaults(monkeypatch):
     assert cal.extra["stiffness_criterion"] == "curve_lsq" and cal.converged
     assert abs(cal.extra["achieved_restitution"] - 0.75) < 1e-3                     # documented tol
     assert cal.params["contactStiffness"] == pytest.approx(pf.calibrate("neonate").contact_stiffness, rel=1e-12)
+    peak = pf.damping_for_restitution("neonate", 0.3, DT, 0.75, criterion="peak_accel", surface="steel")
+    assert peak.extra["stiffness_criterion"] == "peak_accel" and peak.converged
+    s = registry.drop("neonate", "steel", 0.3, settings=EngineSettings(timestep_s=DT))
+    got = _errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=peak.params["contactStiffness"]), _ode(s))
+    assert abs(got["peak_accel_g"]) < 0.02                          # K fitted on the peak, on steel
+    # own exit-speed interpolation vs the engine's: gravity over a step, g dt / v0 ~ 4e-4
+    assert abs(_own_rebound(_sim(s, peak.params["contactStiffness"], peak.params["contactDamping"]), s) - 0.75) < 2e-3
 
 
 def test_restitution_above_the_undamped_one_is_refused():
