@@ -399,10 +399,10 @@ def test_stiffness_law_defaults_and_record():
 
 
 def test_stiffness_law_passes_criterion_damping_and_surface():
-    law = pf.stiffness_law("neonate", (0.3, 0.6), DT, "peak_accel", contact_damping=5.0, surface="steel")
+    law = pf.stiffness_law("neonate", (0.3, 0.6), DT, "peak_accel", contact_damping=5.0, surface="hard_foam")
     assert law["criterion"] == "peak_accel" and law["converged"]
     for f in law["fits"]:
-        s = registry.drop("neonate", "steel", f["height_m"], settings=EngineSettings(timestep_s=DT))
+        s = registry.drop("neonate", "hard_foam", f["height_m"], settings=EngineSettings(timestep_s=DT))
         got = _errors(pb_drop(s.mass_kg, s.head.radius_m, f["height_m"], DT, K=f["contactStiffness"], C=5.0), _ode(s))
         assert abs(got["peak_accel_g"]) < 0.02, f      # the 0.01 % root + the loops' ~1e-9 % difference
 
@@ -500,8 +500,8 @@ def test_tuned_scheduled_record_and_engine():
 
 
 def test_tradeoff_table():
-    s = registry.drop("neonate", "steel", 0.3, settings=EngineSettings(timestep_s=DT))
-    df = pf.tradeoff("neonate", criteria=("peak_accel",), contact_damping=3.0, surface="steel")
+    s = registry.drop("neonate", "hard_foam", 0.3, settings=EngineSettings(timestep_s=DT))   # k 25 % below
+    df = pf.tradeoff("neonate", criteria=("peak_accel",), contact_damping=3.0, surface="hard_foam")
     assert list(df.columns) == ["subject", "criterion", "height_m", "timestep_s", "contactStiffness",
                                 "contactDamping", *ERR, "simulations", "converged", "wall_s"]
     (r,) = df.to_dict("records")
@@ -520,6 +520,10 @@ def test_evaluate_params_with_and_without_an_engine(spy):
     assert row["peak_accel_err_pct"] == pytest.approx(got["peak_accel_g"], abs=1e-3)   # same sample maxima
     rows = pf.evaluate_params("neonate", [0.3], DT, 2e4, engine=spy)
     assert spy.runs == [(2e4, 0.0, {})] and spy._cid is not None and rows[0]["height_m"] == 0.3
+    foam = registry.drop("neonate", "hard_foam", 0.3, settings=EngineSettings(timestep_s=DT))
+    (row,) = pf.evaluate_params("neonate", [0.3], DT, 2e4, surface="hard_foam")
+    got = _errors(pb_drop(foam.mass_kg, foam.head.radius_m, 0.3, DT, K=2e4), _ode(foam))
+    assert row["peak_accel_err_pct"] == pytest.approx(got["peak_accel_g"], abs=1e-3)
 
 
 # ------------------------------------------------------------------------------- restitution
@@ -537,13 +541,22 @@ def test_restitution_defaults(monkeypatch):
     assert cal.extra["stiffness_criterion"] == "curve_lsq" and cal.converged
     assert abs(cal.extra["achieved_restitution"] - 0.75) < 1e-3                     # documented tol
     assert cal.params["contactStiffness"] == pytest.approx(pf.calibrate("neonate").contact_stiffness, rel=1e-12)
-    peak = pf.damping_for_restitution("neonate", 0.3, DT, 0.75, criterion="peak_accel", surface="steel")
+    peak = pf.damping_for_restitution("neonate", 0.3, DT, 0.75, criterion="peak_accel", surface="hard_foam")
     assert peak.extra["stiffness_criterion"] == "peak_accel" and peak.converged
-    s = registry.drop("neonate", "steel", 0.3, settings=EngineSettings(timestep_s=DT))
+    s = registry.drop("neonate", "hard_foam", 0.3, settings=EngineSettings(timestep_s=DT))
     got = _errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=peak.params["contactStiffness"]), _ode(s))
-    assert abs(got["peak_accel_g"]) < 0.02                          # K fitted on the peak, on steel
+    assert abs(got["peak_accel_g"]) < 0.02                          # K fitted on the peak, on hard foam
     # own exit-speed interpolation vs the engine's: gravity over a step, g dt / v0 ~ 4e-4
     assert abs(_own_rebound(_sim(s, peak.params["contactStiffness"], peak.params["contactDamping"]), s) - 0.75) < 2e-3
+
+
+def test_restitution_bracket_reaches_down_to_zero_damping():
+    """e = 0.9755 at K = 2e4, just below the undamped 0.9758: the closed form (which takes the
+    numerical damping as K dt) overestimates C, the root lies below the first bracket's lower end,
+    so the bracket must start at C = 0."""
+    cal = pf.damping_for_restitution("aprica", 0.376, DT, 0.9755, contact_stiffness=2e4)
+    assert cal.converged and abs(cal.extra["achieved_restitution"] - 0.9755) < 1e-3
+    assert 0 < cal.params["contactDamping"] < cal.extra["closed_form_guess_C"] / 1.5
 
 
 def test_restitution_above_the_undamped_one_is_refused():
