@@ -546,6 +546,9 @@ def test_restitution_defaults(monkeypatch):
     s = registry.drop("neonate", "hard_foam", 0.3, settings=EngineSettings(timestep_s=DT))
     got = _errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=peak.params["contactStiffness"]), _ode(s))
     assert abs(got["peak_accel_g"]) < 0.02                          # K fitted on the peak, on hard foam
+    damped = _errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=peak.params["contactStiffness"],
+                             C=peak.params["contactDamping"]), _ode(s))
+    assert peak.achieved[0]["peak_accel_err_pct"] == pytest.approx(damped["peak_accel_g"], abs=1e-3)  # vs foam Hertz
     # own exit-speed interpolation vs the engine's: gravity over a step, g dt / v0 ~ 4e-4
     assert abs(_own_rebound(_sim(s, peak.params["contactStiffness"], peak.params["contactDamping"]), s) - 0.75) < 2e-3
 
