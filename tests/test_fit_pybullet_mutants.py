@@ -105,8 +105,8 @@ def test_hertz_reference_is_the_gravity_kept_hertz_solution():
     s = _scene("neonate", 0.3)
     tr, mh = pf.hertz_reference(s)
     want = _ode(s)
-    for q in want:      # HertzEngine vs DOP853 at 1e-12: measured < 1e-6 relative
-        assert mh[q] == pytest.approx(want[q], rel=1e-5), q
+    for q in want:      # HertzEngine vs the test's DOP853, both at rtol 1e-12: measured 3e-12 relative
+        assert mh[q] == pytest.approx(want[q], rel=1e-9), q
     assert pf.hertz_reference(_scene("neonate", 0.3))[0] is tr       # cached by the scene's physics
 
 
@@ -115,9 +115,9 @@ def test_closed_form_guesses_are_the_linear_oscillator_values(subject, h):
     s = _scene(subject, h)
     k = _linear_k(s)
     for c in ("peak_accel", "pulse_width", "max_compression"):
-        assert pf.closed_form_guess(c, s) == pytest.approx(k[c], rel=1e-5), c   # ODE vs engine: < 1e-6
+        assert pf.closed_form_guess(c, s) == pytest.approx(k[c], rel=1e-9), c   # ODE vs engine: measured 8e-12
     assert pf.closed_form_guess("curve_lsq", s) == pytest.approx(math.sqrt(k["peak_accel"] * k["pulse_width"]),
-                                                                 rel=1e-5)
+                                                                 rel=1e-9)
 
 
 def test_documented_budget_and_tolerance():
@@ -199,8 +199,8 @@ def test_curve_lsq_stiffness_is_a_minimum_of_the_tests_own_rms(lsq):
     s = _scene("neonate", 0.3)
     K = lsq.contact_stiffness
     at = _own_rms(_sim(s, K), s)
-    # the RMS is flat near its minimum: +-3 % in K raises it by ~0.02-0.05 pp, far above the
-    # fit's log-K tolerance (2e-4) and the resampling difference with curve_rms_pct (< 0.02 pp)
+    # +-3 % in K raises the RMS by 0.18 pp (measured), far above what the fit's log-K tolerance
+    # (2e-4) and the resampling difference with curve_rms_pct (measured 0.001 pp) can move
     for f in (1.03, 1 / 1.03):
         assert _own_rms(_sim(s, K * f), s) > at, f
     assert lsq.achieved[0]["curve_rms_pct"] == pytest.approx(at, abs=0.05)
@@ -234,7 +234,7 @@ def test_multi_height_curve_lsq_bracket_spans_every_height():
     assert cal.message == f"bounded Brent in log K on [{lo:.4g}, {hi:.4g}] N/m: Solution found."
     assert cal.mode == "multi_height" and cal.simulations == 2 * cal.evaluations and cal.heights_m == [0.15, 2.0]
     assert [r["height_m"] for r in cal.achieved] == [0.15, 2.0] and cal.converged
-    # least squares of the test's own RMS over both heights: +-3 % in K raises it (measured >= 0.05 pp)
+    # least squares of the test's own RMS over both heights: +-3 % in K raises it (measured 0.057-0.059 pp)
     K = cal.contact_stiffness
 
     def rms(k):
