@@ -251,9 +251,8 @@ def calibrate(subject: str | DropScene, heights_m: Sequence[float] = (0.30,), ti
 
             a, fa = logK0, f(logK0)
             # power-law step to the other side (overshoot 20 % in the log step)
+            # (|fa| >= ROOT_FTOL here, else f raised _Done, so |step| >= 2.4 log1p(ROOT_FTOL) > 0: no floor needed)
             step = -math.log1p(fa) / expo * 1.2 if fa > -0.9 else math.log(4.0) * (1 if expo > 0 else -1)
-            if abs(step) < 1e-4:
-                step = math.copysign(1e-4, step)
             b, fb = a + step, f(a + step)
             while fa * fb > 0:
                 a, fa = b, fb
@@ -430,7 +429,7 @@ def damping_for_restitution(subject: str | DropScene, height_m: float = 0.30, ti
     except _BudgetExhausted:
         best = min(cache, key=lambda c: abs(cache[c]["rebound_velocity_ratio"] - restitution))
         message = f"evaluation budget of {max_evaluations} exhausted"
-    r = ev(best) if best in cache or len(cache) < max_evaluations else cache[min(cache)]
+    r = cache[best]     # best is always an evaluated point: the root (evaluated by the tolerance check) or the best so far
     undamped = cache.get(0.0)
     runner.close()
     return PybulletCalibration(
@@ -480,7 +479,7 @@ def tuned(scenes, timestep_s: float):
     """Linear contactStiffness, least squares on a(t): ``(engine, params)``. One height: a
     single fit; several: a fit per height and the law K = c v0^p (one linear K over
     0.15-2 m drifts by 8-19 % RMS, so the speed law is what is exported and run)."""
-    base = scenes[0].with_settings(timestep_s=timestep_s)
+    base = scenes[0]       # its head and surface; every fit runs scenes_for(base, ..., timestep_s)
     hs = scene_heights(scenes)
     common = {"engine": "pybullet", "subject": base.head.name, "surface": base.surface.name, "criterion": "curve_lsq",
               "timestep_s": timestep_s, "mass_kg": base.mass_kg, "contact_stiffness_N_per_m1.5": base.stiffness_N_per_m1p5,
@@ -671,7 +670,7 @@ def tuned_dissipative(scenes, timestep_s: float, restitution: float, damping_for
                       scheduled_mode: bool = False):
     """``(engine, params)`` tuned to the Hunt–Crossley reference: linear K and C fitted together
     per height (speed laws over several heights), or the scheduled mode with the HC factor."""
-    base = scenes[0].with_settings(timestep_s=timestep_s)
+    base = scenes[0]       # its head and surface; every fit runs scenes_for(base, ..., timestep_s)
     hs = scene_heights(scenes)
     common = {"subject": base.head.name, "surface": base.surface.name, "timestep_s": timestep_s,
               "mass_kg": base.mass_kg, "contact_stiffness_N_per_m1.5": base.stiffness_N_per_m1p5,
