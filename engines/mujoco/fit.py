@@ -132,9 +132,9 @@ class _Problem:
                  dissipation: dict | None = None):
         self.base = base
         self.heights = [float(h) for h in heights]
-        self.scenes = [base.with_(height_m=h, contact_velocity_mps=None, name=f"{base.head.name}_{h:g}m")
-                       for h in self.heights]
-        self.engine = MujocoEngine(check_timestep=False)
+        # (the scene names only reach EngineError messages, which run() turns into residuals)
+        self.scenes = [base.with_(height_m=h, contact_velocity_mps=None) for h in self.heights]
+        self.engine = MujocoEngine()  # (its timestep check is never called here)
         self.m, self.k = base.mass_kg, base.stiffness_N_per_m1p5
         self.dissipation = dissipation or None
         self.refs = [HertzEngine(contact_gravity=True, n_samples=n_ref, **(dissipation or {})).simulate(s)
@@ -225,7 +225,7 @@ def _pack(solref, solimp) -> np.ndarray:
     return np.array([math.log(-solref[0]), math.log(solimp[2]), solimp[3], solimp[4], math.log(solimp[0])])
 
 
-def _unpack(p, d0, dmax, D=0.0):
+def _unpack(p, dmax, D=0.0):
     if len(p) > 5:  # dissipative fit: p[5] = ln D
         D = math.exp(p[5])
     return (-math.exp(p[0]), -D), (math.exp(p[4]), dmax, math.exp(p[1]), float(p[2]), float(p[3]))
@@ -314,10 +314,11 @@ def calibrate(scene: DropScene, heights_m: Sequence[float] | None = None, max_ro
     dissipation = dissipation or None
     prob = _Problem(scene, heights, nthread=nthread, dissipation=dissipation)
     sol0, imp0 = start_params(scene, heights)
-    d0, dmax = imp0[0], imp0[1]
+    dmax = imp0[1]
     p0 = _pack(sol0, imp0)
-    lo = np.array([p0[0] - 3, p0[1] - 1.5, 1e-3, 1.0, math.log(1e-4)])
-    hi = np.array([p0[0] + 3, p0[1] + 1.5, 0.95, 20.0, math.log(0.9 * dmax)])
+    # width (p[1]) and midpoint (p[2]) are never free (see ``free`` below): no bounds
+    lo = np.array([p0[0] - 3, np.nan, np.nan, 1.0, math.log(1e-4)])
+    hi = np.array([p0[0] + 3, np.nan, np.nan, 20.0, math.log(0.9 * dmax)])
     if dissipation is not None:
         e_ref = float(np.mean([r.info["dissipation"]["coefficient_of_restitution"] for r in prob.refs]))
         lnD0 = math.log(damping_start(scene, heights, imp0, e_ref))
@@ -330,7 +331,7 @@ def calibrate(scene: DropScene, heights_m: Sequence[float] | None = None, max_ro
     if dissipation is not None:
         free = np.append(free, 5)
     cache: dict[bytes, np.ndarray] = {}
-    best = {"cost": math.inf, "p": p0.copy()}
+    best = {"cost": math.inf}  # least_squares evaluates x0 first (max_nfev >= 1), so "p" is always set
 
     class _Budget(Exception):
         pass
@@ -345,7 +346,7 @@ def calibrate(scene: DropScene, heights_m: Sequence[float] | None = None, max_ro
         if todo:
             if prob.rollouts + len(todo) > max_rollouts:
                 raise _Budget()
-            trajs = prob.run([_unpack(p, d0, dmax) for p in todo])
+            trajs = prob.run([_unpack(p, dmax) for p in todo])
             for p, row in zip(todo, trajs):
                 res = prob.residuals(row, w_curve=W_CURVE_DISSIPATIVE if dissipation else 1.0)
                 cache[p.tobytes()] = res
@@ -376,7 +377,7 @@ def calibrate(scene: DropScene, heights_m: Sequence[float] | None = None, max_ro
         status, rmsg, p_fit = int(r.status), r.message, full(r.x)
     except _Budget:
         status, rmsg, p_fit = 0, f"rollout budget {max_rollouts} exhausted; best point so far returned", best["p"]
-    solref, solimp = _unpack(p_fit, d0, dmax)
+    solref, solimp = _unpack(p_fit, dmax)
     wall = time.perf_counter() - t_start
     ach = _achieved(scene, heights, solref, solimp, dissipation)
     keys = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct")
