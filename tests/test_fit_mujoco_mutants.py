@@ -97,6 +97,8 @@ def velocity_scene(subject="neonate", v0=2.0, surface="aluminium", **settings):
 # ------------------------------------------------------------------------------ record methods
 def test_record_defaults_mass_scaling_and_json():
     cal = hand_cal()
+    assert cal.params() == {"solref": [-40000.0, -30.0], "solimp": [0.2, 0.5, 0.05, 0.001, 6.0], "condim": 3,
+                            "cone": "pyramidal", "integrator": "rk4", "solver": "CG", "timestep": 2e-4, "priority": 1}
     assert (cal.optimizer_status, cal.message, cal.start_solref, cal.start_solimp, cal.restitution) == (0, "", (), (), None)
     assert cal.mujoco_version == mujoco.__version__
     # S' = S m/m' and D' = D m/m' (docstring): 0.8 kg -> 0.2 kg multiplies both by 4
@@ -233,8 +235,8 @@ def test_problem_runs_each_set_at_each_height_like_the_own_loop(prob):
 def test_problem_failed_runs_cost_one_everywhere(prob):
     tr, _ = _tent()
     no_contact = SimpleNamespace(**{**vars(tr), "x_m": -np.abs(tr.x_m) - 1e-3})
-    res = prob.residuals([EngineError("mujoco: boom"), no_contact])
-    np.testing.assert_array_equal(res, np.ones(2 * (201 + 3)))       # a failed run: 100 % on every residual
+    for row in ([EngineError("mujoco: boom"), no_contact], [no_contact, EngineError("mujoco: boom")]):
+        np.testing.assert_array_equal(prob.residuals(row), np.ones(2 * (201 + 3)))   # 100 % on every residual
     failed = prob.run([TUNNEL])[0]
     assert all(isinstance(e, EngineError) and "tunnelled" in str(e) for e in failed)
     np.testing.assert_array_equal(prob.residuals(failed), np.ones(2 * (201 + 3)))
@@ -370,12 +372,14 @@ def test_calibrate_modes_tolerances_and_free_parameters():
     s_only = fit.calibrate(s, fit_shape=False)                 # S only
     assert s_only.solimp == pytest.approx(s_only.start_solimp, rel=1e-14) and s_only.solref[0] != s_only.start_solref[0]
     assert s_only.optimizer_status > 0 and s_only.converged
-    for cal in (multi, single, s_only):     # the claims' check, by the test's own loop: 1 % / 2 %
+    # the claims' check, by the test's own loop: 1 % / 2 %; and how far the fit really gets: measured
+    # 0.062 % (single), 0.25 % (0.15 + 0.6 m); a fit that stops after one step leaves 0.6 % (multi)
+    for cal, reached in ((multi, 0.4), (single, 0.2), (s_only, 1.0)):
         xml = mjcf_model(s.mass_kg, s.head.radius_m, cal.solref, cal.solimp, DT)
         for h in cal.heights_m:
             err = _errors(mj_drop(xml, s.head.radius_m, s.mass_kg, h),
                           hertz_ode(s.mass_kg, s.stiffness_N_per_m1p5, math.sqrt(2 * G * h)))
-            assert max(map(abs, err.values())) <= cal.tol_pct, (cal.mode, h, err)
+            assert max(map(abs, err.values())) <= min(cal.tol_pct, reached), (cal.mode, h, err)
 
 
 @pytest.fixture(scope="module")
@@ -405,6 +409,31 @@ def test_calibrate_dissipative_record(diss):
     assert cal.message.endswith(f"; worst |restitution err| {abs(e - 0.75):.4f} vs tolerance 0.02")
     assert cal.message.startswith(f"least_squares status {cal.optimizer_status} (")
     assert " % vs tolerance 0.01 %; worst |restitution err| " in cal.message
+
+
+def test_calibrate_dissipative_full_fit():
+    """Shape and D fitted (the run_all case): the issue-15 targets, 2 % and 0.02, by margin. Measured
+    1.02 % / 0.005 with the a(t) residuals weighted 0.3 (W_CURVE_DISSIPATIVE); at weight 1 (the elastic
+    weight) 1.21 % / 0.011, and a fit stopped after its first step 1.66 %: 1.1 % / 0.008 flag both."""
+    s = registry.drop("aprica", "steel", registry.APRICA_HEIGHT_M, settings=EngineSettings(timestep_s=DT))
+    cal = fit.calibrate(s, dissipation={"restitution": 0.75})
+    assert cal.converged and cal.tol_pct == 2.0 and cal.optimizer_status > 0
+    assert cal.worst_err_pct() <= 1.1 and cal.restitution["worst_restitution_err"] <= 0.008
+    e = own_rebound(mjcf_model(s.mass_kg, s.head.radius_m, cal.solref, cal.solimp, DT), s.head.radius_m, s.height_m)
+    assert abs(e - 0.75) == pytest.approx(cal.restitution["worst_restitution_err"], abs=1e-6)
+    assert cal.solimp[4] != cal.start_solimp[4] and cal.solref[1] != cal.start_solref[1]   # shape and D moved
+
+
+def test_calibrate_every_run_failing():
+    """duration_s too short for any rebound: every run fails; the record says so instead of crashing."""
+    s = registry.drop("aprica", "steel", registry.APRICA_HEIGHT_M,
+                      settings=EngineSettings(timestep_s=DT, duration_s=1e-3))
+    cal = fit.calibrate(s, max_rollouts=1, dissipation={"restitution": 0.75})
+    row, = cal.achieved
+    assert "no rebound" in row["error"] and row["peak_accel_err_pct"] == math.inf and not cal.converged
+    r = cal.restitution
+    assert (r["reference_restitution"], r["rebound_velocity_ratio"], r["worst_restitution_err"]) == ([None], [None], math.inf)
+    assert cal.message.endswith("worst |err| inf % vs tolerance 2.0 %; worst |restitution err| inf vs tolerance 0.02")
 
 
 def test_calibrate_dissipative_default_tolerance_and_budget():
@@ -450,16 +479,19 @@ def _own_worst(cal, dt, heights):
     return {q: max(abs(e[q]) for e in errs) for q in errs[0]}
 
 
-def test_max_timestep_rows_are_the_own_loop(cal03):
-    grid = [4e-4, 5e-5, 2e-3, 1e-4]                                   # unsorted: rows come back sorted
-    r = fit.max_timestep_within(cal03, grid=grid, heights_m=[0.15, 0.6])
-    assert r["heights_m"] == [0.15, 0.6] and r["calibrated_at_s"] == DT and r["tol_pct"] == 1.0
-    assert [g["timestep_s"] for g in r["grid"]] == [5e-5, 1e-4, 4e-4, 2e-3]
+# errors fall with dt at 0.15/0.6 m but dip at 2e-4 s at the calibrated 0.3 m (measured): both patterns
+@pytest.mark.parametrize("grid, heights", [([4e-4, 5e-5, 2e-3, 1e-4], [0.15, 0.6]),
+                                           ([8e-4, 1e-4, 4e-4, 2e-4, 5e-5], None)])
+def test_max_timestep_rows_are_the_own_loop(cal03, grid, heights):
+    r = fit.max_timestep_within(cal03, grid=grid, heights_m=heights)      # grid unsorted: rows come back sorted
+    hs = heights or [0.3]
+    assert r["heights_m"] == hs and r["calibrated_at_s"] == DT and r["tol_pct"] == 1.0
+    assert [g["timestep_s"] for g in r["grid"]] == sorted(grid)
     own = {}
     for row in r["grid"]:
         assert set(row) == {"timestep_s", "worst_peak_accel_err_pct", "worst_pulse_width_err_pct",
                             "worst_max_compression_err_pct"}
-        own[row["timestep_s"]] = o = _own_worst(cal03, row["timestep_s"], [0.15, 0.6])
+        own[row["timestep_s"]] = o = _own_worst(cal03, row["timestep_s"], hs)
         # same samples, closed-form vs ODE Hertz: 1e-6 percentage points (measured 1e-9)
         assert row["worst_peak_accel_err_pct"] == pytest.approx(o["peak_accel_g"], abs=1e-6)
         assert row["worst_pulse_width_err_pct"] == pytest.approx(o["pulse_width_ms"], abs=1e-6)
@@ -467,7 +499,7 @@ def test_max_timestep_rows_are_the_own_loop(cal03):
     # documented rule: the largest dt such that it and every finer one is within tol
     for tol in sorted({o["peak_accel_g"] for o in own.values()} | {max(o.values()) for o in own.values()}):
         for tol_pct in (tol * 0.999, tol * 1.001):                  # just below / above each measured error
-            rr = fit.max_timestep_within(cal03, tol_pct, grid=grid, heights_m=[0.15, 0.6])
+            rr = fit.max_timestep_within(cal03, tol_pct, grid=grid, heights_m=heights)
             want, want_all = None, None
             for dt in sorted(own):
                 if own[dt]["peak_accel_g"] > tol_pct:
@@ -478,7 +510,14 @@ def test_max_timestep_rows_are_the_own_loop(cal03):
                     break
                 want_all = dt
             assert (rr["max_timestep_s"], rr["max_timestep_all_metrics_s"]) == (want, want_all), tol_pct
-            assert rr["limited_by_grid"] == (want == 2e-3) and rr["tol_pct"] == tol_pct
+            assert rr["limited_by_grid"] == (want == max(grid)) and rr["tol_pct"] == tol_pct
+
+
+def test_max_timestep_default_grid(cal03):
+    """Documented default: 24 log-spaced values 1e-5..2e-3 s."""
+    ts = [g["timestep_s"] for g in fit.max_timestep_within(cal03)["grid"]]
+    assert len(ts) == 24 and ts[0] == pytest.approx(1e-5, rel=1e-12) and ts[-1] == pytest.approx(2e-3, rel=1e-12)
+    np.testing.assert_allclose(np.diff(np.log(ts)), math.log(200) / 23, rtol=1e-9)
 
 
 def test_max_timestep_failed_runs_are_infinite():

@@ -240,7 +240,7 @@ def damping_start(scene: DropScene, heights_m: Sequence[float], solimp, e_target
         v0 = math.sqrt(2 * scene.gravity_mps2 * h)
         d = float(peaks_gravity(scene.mass_kg, scene.stiffness_N_per_m1p5, v0, scene.gravity_mps2).max_compression_m)
         xs = np.linspace(0.0, d, 2001)
-        w = impedance(xs, solimp) / solimp[1] * v0 * np.sqrt(np.clip(1 - (xs / d) ** 2.5, 0, None))
+        w = impedance(xs, solimp) / solimp[1] * v0 * np.sqrt(1 - (xs / d) ** 2.5)  # xs <= d: never negative
         out.append(0.5 * v0 ** 2 * (1 - e_target ** 2) / (2 * float(np.trapezoid(w, xs))))
     return float(np.mean(out))
 
