@@ -282,6 +282,7 @@ def test_problem_dissipative_residual_is_the_restitution_error():
     # the "exact" Hunt-Crossley formula gives the target restitution (tests/test_dissipation.py: 1e-9)
     assert res[-1] == pytest.approx(e - 0.75, abs=1e-6)       # crossing interpolation, both linear: ~1e-9
     assert abs(res[-1]) > 0.01                                 # this D is not the fitted one
+    np.testing.assert_array_equal(prob.residuals([EngineError("mujoco: boom")]), np.ones(201 + 4))
 
 
 # ------------------------------------------------------------------------------ _achieved
@@ -447,6 +448,20 @@ def test_calibrate_dissipative_default_tolerance_and_budget():
     assert one.restitution["damping_formula"] == "exact" and one.rollouts == 1 and not one.converged
     assert one.solref == pytest.approx(one.start_solref, rel=1e-14) and one.solref[1] < 0
     assert fit.calibrate(s, max_rollouts=1, dissipation={}).restitution is None     # {}: elastic
+    hc = fit.calibrate(s, max_rollouts=1, dissipation={"restitution": 0.75, "damping_formula": "hunt_crossley"})
+    assert hc.restitution["damping_formula"] == "hunt_crossley"
+
+
+def test_documented_defaults():
+    """calibrate: 100-rollout budget (engines/mujoco/targets.py: <= ~100 rollouts), shape fitted, tolerance
+    by mode, one thread, elastic; max_timestep_within: 1 %; tuned: elastic, "exact" formula."""
+    import inspect
+    d = {k: v.default for k, v in inspect.signature(fit.calibrate).parameters.items()}
+    assert (d["heights_m"], d["max_rollouts"], d["fit_shape"], d["tol_pct"], d["nthread"], d["dissipation"]) == (
+        None, 100, True, None, 1, None)
+    assert inspect.signature(fit.max_timestep_within).parameters["tol_pct"].default == 1.0
+    t = inspect.signature(fit.tuned).parameters
+    assert (t["restitution"].default, t["damping_formula"].default) == (None, "exact")
 
 
 # ------------------------------------------------------------------------------ scene_for

@@ -130,7 +130,6 @@ class _Problem:
 
     def __init__(self, base: DropScene, heights: Sequence[float], n_ref: int = 201, nthread: int = 1,
                  dissipation: dict | None = None):
-        self.base = base
         self.heights = [float(h) for h in heights]
         # (the scene names only reach EngineError messages, which run() turns into residuals)
         self.scenes = [base.with_(height_m=h, contact_velocity_mps=None) for h in self.heights]
