@@ -31,7 +31,8 @@ MUTANTS = ("hertz_head_drop.engines.hertz.reference.*", "hertz_head_drop.engines
 TESTS = ("tests/test_hertz.py", "tests/test_metrics.py", "tests/test_claims_reference.py",
          "tests/test_claims_engines.py", "tests/test_claims_check_model.py", "tests/test_mujoco.py",
          "tests/test_pybullet.py", "tests/test_check_model.py", "tests/test_claims_paper.py",
-         "tests/test_calibration_records.py", "tests/test_reference_edges.py", "tests/test_check_model_grade.py")
+         "tests/test_calibration_records.py", "tests/test_reference_edges.py", "tests/test_check_model_grade.py",
+         "tests/test_fit_pybullet_mutants.py", "tests/test_fit_mujoco_mutants.py", "tests/test_dissipation.py")
 CONFIG = f"""[tool.mutmut]
 source_paths = {list(SOURCES)!r}
 also_copy = ["hertz_head_drop", "tests"]
