@@ -29,8 +29,29 @@ from pathlib import Path
 RATE = {"engines.hertz.reference": 3, "engines.metrics": 3, "engines.mujoco.fit": 8,
         "engines.pybullet.fit": 8, "compare.check_model": 1}
 
-EQUIVALENT = {
-    # filled in from the measured survivors, with the reason for each
+R, M = "hertz_head_drop.engines.hertz.reference.", "hertz_head_drop.engines.metrics."
+EQUIVALENT = {  # name: why no input the code accepts tells the mutant apart (names hold for the code as committed)
+    R + "x__check_inputs__mutmut_5": "asarray without dtype=float: every numeric input gives the same floats downstream",
+    R + "x__gravity_dmax__mutmut_16": "lower bracket (1.25 v0^2/km) * 0.4 instead of ** 0.4: still below the root, same root",
+    R + "x__gravity_dmax__mutmut_27": "hi = 1.5 m instead of growing: the root of any physical head is below 1.5 m, same root",
+    R + "x__gravity_dmax__mutmut_40": "brentq's default rtol is 4 eps, the value the code passes",
+    R + "x__gravity_dmax__mutmut_46": "maxiter 501 for 500: Brent converges in < 20 iterations",
+    R + "x__gravity_time_to_peak__mutmut_48": "quad epsabs: the first Gauss-Jacobi pass is exact (bit-identical result, measured)",
+    R + "x__gravity_time_to_peak__mutmut_50": "quad limit: the first Gauss-Jacobi pass is exact (bit-identical result, measured)",
+    R + "x__gravity_time_to_peak__mutmut_59": "quad epsrel 1.0: the first Gauss-Jacobi pass is exact (bit-identical result, measured)",
+    R + "x_history__mutmut_11": "asarray without dtype=float: integer times give the same floats downstream",
+    R + "x_history__mutmut_66": "clip floor of 1 - w dropped: betaincinv of a clipped fraction keeps w <= 1",
+    R + "x_history__mutmut_131": "clip floor of x dropped: x >= 0 inside contact, and a is overwritten by 0 outside",
+    R + "x_history_gravity__mutmut_103": "t >= tau for t > tau: at t = tau both branches give x = 0, v = -v0, a = 0",
+    R + "x_history_gravity__mutmut_160": "before & after (never true) for before | after: outside contact x < 0, so k max(x, 0)^1.5 = 0 anyway",
+    R + "x_history_gravity__mutmut_166": "clip floor of x dropped: x >= 0 inside contact, and a is overwritten by 0 outside",
+    M + "x_hic__mutmut_14": "asarray without dtype=float: float input",
+    M + "x_hic__mutmut_33": "one more leading zero sample searched: a window starting on a = 0 is never optimal",
+    M + "x_hic__mutmut_82": "block size: only how the pairs are chunked",
+    M + "x_hic__mutmut_107": "a longer span: the extra pairs are masked invalid (work only)",
+    M + "x_hic__mutmut_137": "placeholder dt of masked pairs: masked out",
+    M + "x__hic_loop__mutmut_14": "asarray without dtype=float: float input",
+    M + "x_cfc_filter__mutmut_86": "asarray without dtype=float: float input",
 }
 
 KILLED = {"killed", "timeout", "segfault"}
