@@ -841,3 +841,60 @@ def test_tuned_dissipative_speed_law_record():
         eng.engine.close()
     _, one = pf.tuned_dissipative([a], DT, 0.75)
     assert one["mode"] == "single_height"
+
+
+# ---------------------------------------------------------------- budgets, failing engines, defaults
+@pytest.mark.parametrize("call", [
+    lambda n: pf.calibrate("neonate", (0.3,), DT, max_evaluations=n),
+    lambda n: pf.damping_for_restitution("neonate", 0.3, DT, 0.75, contact_stiffness=2e4, max_evaluations=n),
+    lambda n: pf.calibrate_dissipative(_scene("neonate", 0.3), 0.75, max_evaluations=n),
+])
+@pytest.mark.parametrize("n", [0, -3, 2.5])
+def test_a_budget_below_one_evaluation_is_refused(call, n):
+    with pytest.raises(ValueError) as e:
+        call(n)
+    assert str(e.value) == f"max_evaluations must be an integer >= 1, got {n!r}; the default is 25"
+
+
+class _AlwaysFails(PybulletEngine):
+    def simulate(self, scene):
+        from hertz_head_drop.engines.base import EngineError
+        raise EngineError("the head tunnelled through the plane")
+
+
+def test_a_fit_whose_first_drop_fails_raises_the_engine_error():
+    """Nothing was measured, so there is no best point to return: the engine's own error."""
+    from hertz_head_drop.engines.base import EngineError
+    eng = _AlwaysFails()
+    try:
+        for criterion in ("peak_accel", "curve_lsq"):
+            with pytest.raises(EngineError, match="tunnelled"):
+                pf.calibrate("neonate", (0.3,), DT, criterion, engine=eng)
+    finally:
+        eng.close()
+
+
+def test_scheduled_names_a_callable_without_a_name():
+    class Schedule:                      # a callable object: no __name__
+        def __call__(self, x_m, u_mps, dt_s):
+            return 1.5 * 177905.2 * math.sqrt(max(x_m, 1e-7))
+    cal = pf.scheduled("neonate", (0.3,), DT, Schedule())
+    assert cal.params["schedule"] == "callable"
+
+
+def test_law_and_tradeoff_fit_without_damping_by_default():
+    """Documented default contactDamping 0: the law's K at 0.3 m is the single-height curve_lsq fit
+    with C = 0 (the same deterministic drops), and the trade-off rows report C = 0 and its K."""
+    law = pf.stiffness_law("neonate", (0.3, 0.6), DT)
+    undamped = pf.calibrate("neonate", (0.3,), DT, "curve_lsq", 0.0)
+    assert law["fits"][0]["contactStiffness"] == undamped.contact_stiffness
+    df = pf.tradeoff("neonate", criteria=("curve_lsq",))
+    assert df.contactDamping.tolist() == [0.0] and df.contactStiffness.tolist() == [undamped.contact_stiffness]
+
+
+def test_tuned_dissipative_two_heights_is_a_speed_law():
+    eng, params = pf.tuned_dissipative([_scene("neonate", 0.15), _scene("neonate", 0.3)], DT, 0.75)
+    try:
+        assert params["mode"] == "speed_law" and [f["height_m"] for f in params["achieved"]] == [0.15, 0.3]
+    finally:
+        eng.engine.close()

@@ -181,6 +181,12 @@ def closed_form_guess(criterion: str, scene: DropScene) -> float:
     raise ValueError(f"unknown criterion {criterion!r}; valid: {', '.join(CRITERIA)}")
 
 
+def _check_budget(max_evaluations) -> None:
+    if not (isinstance(max_evaluations, (int, np.integer)) and max_evaluations >= 1):
+        raise ValueError(f"max_evaluations must be an integer >= 1, got {max_evaluations!r}; "
+                         f"the default is {MAX_EVALUATIONS}")
+
+
 def _check_criterion(criterion: str) -> None:
     if criterion not in CRITERIA:
         raise ValueError(f"unknown criterion {criterion!r}; valid: {', '.join(CRITERIA)}")
@@ -204,6 +210,7 @@ def calibrate(subject: str | DropScene, heights_m: Sequence[float] = (0.30,), ti
     """Fit contactStiffness K (C fixed) at one height (``mode="single_height"``) or several
     (``"multi_height"``: least squares of the criterion over the heights) at ``timestep_s``."""
     _check_criterion(criterion)
+    _check_budget(max_evaluations)
     t_start = time.perf_counter()
     heights = [float(h) for h in heights_m]
     scs = scenes_for(subject, heights, timestep_s, surface)
@@ -275,13 +282,16 @@ def calibrate(subject: str | DropScene, heights_m: Sequence[float] = (0.30,), ti
         best = float(done.args[0])
         converged = True
         message = f"bracketed Brent root (|criterion error| < {ROOT_FTOL * 100:g} %)"
-    except _BudgetExhausted:
+    except _BudgetExhausted:    # after at least one evaluation (max_evaluations >= 1)
         converged = False
-        best = min(cache, key=lambda lk: _score(criterion, cache[lk])) if cache else logK0
+        best = min(cache, key=lambda lk: _score(criterion, cache[lk]))
         message = f"evaluation budget of {max_evaluations} exhausted; best point so far returned"
     except EngineError as e:
+        if not cache:           # the very first drop failed: nothing to return
+            runner.close()
+            raise
         converged = False
-        best = min(cache, key=lambda lk: _score(criterion, cache[lk])) if cache else logK0
+        best = min(cache, key=lambda lk: _score(criterion, cache[lk]))
         message = f"engine error during the fit: {e}"
     if best not in cache:  # final evaluation of the returned point (within budget or not)
         try:
@@ -385,6 +395,7 @@ def damping_for_restitution(subject: str | DropScene, height_m: float = 0.30, ti
     errors without damping (``undamped``) so the effect of C on peak and pulse is explicit.
     Closed-form start: linear damped oscillator ``zeta = -ln e / sqrt(pi^2 + ln^2 e)``,
     ``C = 2 zeta sqrt(K m) - K dt`` (the implicit scheme already damps about ``K dt``)."""
+    _check_budget(max_evaluations)
     t0 = time.perf_counter()
     sims = 0
     base = None
@@ -430,7 +441,6 @@ def damping_for_restitution(subject: str | DropScene, height_m: float = 0.30, ti
         best = min(cache, key=lambda c: abs(cache[c]["rebound_velocity_ratio"] - restitution))
         message = f"evaluation budget of {max_evaluations} exhausted"
     r = cache[best]     # best is always an evaluated point: the root (evaluated by the tolerance check) or the best so far
-    undamped = cache.get(0.0)
     runner.close()
     return PybulletCalibration(
         params={"contactStiffness": K, "contactDamping": best, "lateralFriction": 0.5},
@@ -440,10 +450,9 @@ def damping_for_restitution(subject: str | DropScene, height_m: float = 0.30, ti
         mode="restitution", evaluations=len(cache), message=message,
         extra={"target_restitution": restitution, "achieved_restitution": r["rebound_velocity_ratio"],
                "closed_form_guess_C": C0, "stiffness_criterion": criterion if base else "given",
-               "undamped": None if undamped is None else {k: undamped[k] for k in _ERR_KEYS + ("rebound_velocity_ratio",)},
-               "damping_effect_pct": None if undamped is None else
-               {k: r[k] - undamped[k] for k in ("peak_accel_err_pct", "pulse_width_err_pct",
-                                                 "max_compression_err_pct")}})
+               "undamped": {k: undamped[k] for k in _ERR_KEYS + ("rebound_velocity_ratio",)},
+               "damping_effect_pct": {k: r[k] - undamped[k] for k in ("peak_accel_err_pct", "pulse_width_err_pct",
+                                                                      "max_compression_err_pct")}})
 
 
 def tradeoff(subject: str | DropScene, height_m: float = 0.30, timestep_s: float = 1e-4,
@@ -555,6 +564,7 @@ def calibrate_dissipative(scene: DropScene, restitution: float, damping_formula:
     squares (trf) in (ln K, ln C) on the peak, pulse and compression errors (fractions) and
     the restitution error (weighted :data:`W_RESTITUTION`). Start: K of the elastic curve_lsq closed form, C of
     :func:`damping_for_restitution`'s damped-oscillator guess."""
+    _check_budget(max_evaluations)
     _, mh = dissipative_reference(scene, restitution, damping_formula)
     m, dt = scene.mass_kg, scene.settings.timestep_s
     K0 = closed_form_guess("curve_lsq", scene)
