@@ -5,11 +5,17 @@ Run inside a stage made by ``tests/mutation_stage.py`` (the mutants must exist: 
 
     python tests/mutation_score.py names --offset 1      # the sample, one name per line
     mutmut run --max-children 2 $(python tests/mutation_score.py names --offset 1)
+    python tests/mutation_score.py recheck --offset 1 --tests tests/test_fit_pybullet_mutants.py
     python tests/mutation_score.py score --offset 1      # the README table (Markdown)
 
 The sample is deterministic: within each module the mutants the core selection holds
 (``mutation_stage.MUTANTS``) are sorted by name and every ``RATE[module]``-th is taken,
 starting at ``--offset``. A full run of every mutant takes hours on 2 cores.
+
+``recheck`` re-runs each surviving sampled mutant in a fresh process (``MUTANT_UNDER_TEST``,
+the given test files, ``-x``) and records the verdict in ``recheck.json`` in the stage: mutmut
+forks its workers from a process that has already run the tests, so a module-level cache (e.g.
+PyBullet's Hertz reference cache) can hide a mutant that a fresh process catches.
 
 Status follows mutmut (``mutmut.stats.status_by_exit_code``): a timeout or a segfault counts
 as killed (the mutant broke the code); "no tests" counts as a survivor (no selected test
@@ -84,9 +90,38 @@ def sample(names, offset: int) -> list[str]:
     return out
 
 
+def _survivors(stage: Path, offset: int) -> list[str]:
+    from mutmut.stats import status_by_exit_code
+    codes = all_mutants(stage)
+    return [k for k in sample(codes, offset) if status_by_exit_code[codes[k]] in ("survived", "no tests", "suspicious")
+            and k not in EQUIVALENT]
+
+
+def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None) -> dict:
+    import os
+    import subprocess
+    path = stage / "recheck.json"
+    done = json.loads(path.read_text()) if path.exists() else {}
+    env = dict(os.environ, MPLBACKEND="Agg")
+    for k in _survivors(stage, offset):
+        if (only and only not in k) or k in done:
+            continue
+        r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
+                            *tests], cwd=stage / "mutants", env=dict(env, MUTANT_UNDER_TEST=k),
+                           capture_output=True, text=True)
+        done[k] = "killed" if r.returncode == 1 else ("survived" if r.returncode == 0 else f"exit {r.returncode}")
+        print(done[k], k, flush=True)
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(done, indent=1, sort_keys=True))
+        tmp.replace(path)
+    return done
+
+
 def score(stage: Path, offset: int) -> str:
     from mutmut.stats import status_by_exit_code
     codes = all_mutants(stage)
+    path = stage / "recheck.json"
+    fresh = json.loads(path.read_text()) if path.exists() else {}
     rows = collections.defaultdict(collections.Counter)
     survivors = []
     for k in sample(codes, offset):
@@ -94,11 +129,14 @@ def score(stage: Path, offset: int) -> str:
         st = "killed" if st in KILLED else st
         if st in ("survived", "no tests") and k in EQUIVALENT:
             st = "equivalent"
+        elif st in ("survived", "no tests") and fresh.get(k) == "killed":
+            st = "killed"
+            rows[_module(k)]["killed in a fresh process"] += 1
         rows[_module(k)][st] += 1
         if st in ("survived", "no tests", "suspicious"):
             survivors.append(f"{k}  ({st})")
-    lines = ["| module | rate | sampled | killed | equivalent | survived | no tests | not run | score |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| module | rate | sampled | killed | of which in a fresh process | equivalent | survived | no tests | "
+             "not run | score |", "|---|---|---|---|---|---|---|---|---|---|"]
     tot = collections.Counter()
     for mod, c in sorted(rows.items()):
         tot.update(c)
@@ -110,13 +148,16 @@ def score(stage: Path, offset: int) -> str:
 def _row(name, rate, c) -> str:
     live = c["killed"] + c["survived"] + c["no tests"] + c["suspicious"]
     pct = 100.0 * c["killed"] / live if live else float("nan")
-    return (f"| {name} | {rate} | {sum(c.values())} | {c['killed']} | {c['equivalent']} | "
+    n = sum(v for k, v in c.items() if k != "killed in a fresh process")
+    return (f"| {name} | {rate} | {n} | {c['killed']} | {c['killed in a fresh process']} | {c['equivalent']} | "
             f"{c['survived'] + c['suspicious']} | {c['no tests']} | {c['not checked']} | **{pct:.1f} %** |")
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
-    ap.add_argument("what", choices=("names", "score"))
+    ap.add_argument("what", choices=("names", "recheck", "score"))
+    ap.add_argument("--tests", nargs="+", default=[], help="recheck: the test files to run (paths in the stage)")
+    ap.add_argument("--only", help="recheck: only mutants whose name contains this")
     ap.add_argument("--offset", type=int, default=0, help="which residue of the sample rate (default 0)")
     ap.add_argument("--stage", type=Path, default=Path("."), help="the stage directory (default: here)")
     a = ap.parse_args(argv)
@@ -125,6 +166,11 @@ def main(argv=None) -> int:
         return 2
     if a.what == "names":
         print("\n".join(sample(all_mutants(a.stage), a.offset)))
+    elif a.what == "recheck":
+        if not a.tests:
+            print("mutation_score: recheck needs --tests FILE...", file=sys.stderr)
+            return 2
+        recheck(a.stage, a.offset, a.tests, a.only)
     else:
         print(score(a.stage, a.offset))
     return 0
