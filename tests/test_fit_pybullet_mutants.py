@@ -101,6 +101,19 @@ def lsq():
 
 
 # ------------------------------------------------------------------ references and closed forms
+@pytest.fixture()
+def made(monkeypatch):
+    """The PybulletEngine instances the module builds for itself, in order."""
+    out = []
+
+    class Rec(PybulletEngine):
+        def __init__(self, *a, **kw):
+            super().__init__(*a, **kw)
+            out.append(self)
+    monkeypatch.setattr(pf, "PybulletEngine", Rec)
+    return out
+
+
 def test_hertz_reference_is_the_gravity_kept_hertz_solution():
     s = _scene("neonate", 0.3)
     tr, mh = pf.hertz_reference(s)
@@ -287,14 +300,7 @@ def test_fit_ignores_the_scene_options_and_keeps_its_damping(spy):
     assert abs(got["peak_accel_g"]) < 0.02          # own loop, same sample maxima: measured < 0.01 %
 
 
-def test_own_engine_gets_the_lateral_friction(monkeypatch):
-    made = []
-
-    class Rec(PybulletEngine):
-        def __init__(self, *a, **kw):
-            super().__init__(*a, **kw)
-            made.append(self)
-    monkeypatch.setattr(pf, "PybulletEngine", Rec)
+def test_own_engine_gets_the_lateral_friction(made):
     pf.calibrate("neonate", [0.3], DT, "peak_accel", lateral_friction=0.8)
     assert [e.lateral_friction for e in made] == [0.8] and made[0]._cid is None     # built, then closed
     made.clear()
@@ -527,14 +533,7 @@ def test_evaluate_params_with_and_without_an_engine(spy):
 
 
 # ------------------------------------------------------------------------------- restitution
-def test_restitution_defaults(monkeypatch):
-    made = []
-
-    class Rec(PybulletEngine):
-        def __init__(self, *a, **kw):
-            super().__init__(*a, **kw)
-            made.append(self)
-    monkeypatch.setattr(pf, "PybulletEngine", Rec)
+def test_restitution_defaults(made):
     cal = pf.damping_for_restitution("neonate")             # 0.30 m, dt 1e-4, e 0.75, K by curve_lsq
     assert cal.params["lateralFriction"] == 0.5 and [e.lateral_friction for e in made] == [0.5, 0.5]
     assert cal.heights_m == [0.3] and cal.timestep_s == 1e-4 and cal.extra["target_restitution"] == 0.75
