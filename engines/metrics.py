@@ -31,10 +31,9 @@ METRIC_UNITS = {
 
 
 def _crossing(t: np.ndarray, x: np.ndarray, i0: int, i1: int) -> float:
-    """Time where x crosses 0 between samples i0 and i1 (linear interpolation)."""
+    """Time where x crosses 0 between samples i0 and i1 (linear interpolation); the callers pass
+    a pair on either side of the surface (one x <= 0, the other > 0), so x1 != x0."""
     x0, x1 = x[i0], x[i1]
-    if x1 == x0:
-        return float(t[i1])
     return float(t[i0] + (t[i1] - t[i0]) * (0.0 - x0) / (x1 - x0))
 
 

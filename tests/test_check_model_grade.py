@@ -209,3 +209,17 @@ def test_a_head_that_stays_on_the_plane_fails_its_pulse_and_is_noted():
     assert math.isnan(fits[0]["curve_rms_pct"])
     assert len(notes) == 1 and notes[0].startswith(
         f"isolated_head 0.3 m: the head did not rebound within the {tr.t_s[-1] * 1e3:.0f} ms simulated")
+
+
+def test_the_corridor_is_inclusive_at_both_ends(monkeypatch):
+    """mean +- 1 SD, both ends inside (as engine_runs.in_corridor): a corridor whose lower end is
+    the model's peak exactly, then one whose upper end is."""
+    tr = _engine_like(scale=1.10)
+    peak = _grade(tr)[0].at["peak_accel_g", "model"]
+    for mean in (peak + 5.0, peak - 5.0):
+        monkeypatch.setattr(cm, "_corridor", lambda *a, mean=mean: {"peak_accel_g": (mean, 5.0, "test (Table X)")})
+        rows = _grade(tr)[0]
+        assert rows.at["peak_accel_g", "model"] in (rows.at["peak_accel_g", "corridor_low"],
+                                                    rows.at["peak_accel_g", "corridor_high"])
+        assert rows.at["peak_accel_g", "inside_corridor"] is True
+        assert rows.at["peak_accel_g", "corridor_source"] == "test (Table X)"

@@ -897,3 +897,40 @@ def test_tuned_dissipative_two_heights_is_a_speed_law():
         assert params["mode"] == "speed_law" and [f["height_m"] for f in params["achieved"]] == [0.15, 0.3]
     finally:
         eng.engine.close()
+
+
+def test_restitution_budget_returns_the_drop_closest_to_the_target(monkeypatch):
+    """Out of budget, the damping returned is the one of the drops run whose rebound ratio (measured
+    here by the test's own exit-speed interpolation) is closest to the target; with K given, every
+    evaluation is one drop."""
+    made = []
+
+    class Rec(_Spy):
+        def __init__(self, *a, **kw):
+            super().__init__(*a, **kw)
+            made.append(self)
+    monkeypatch.setattr(pf, "PybulletEngine", Rec)
+    s = _scene("aprica", 0.376)
+    cal = pf.damping_for_restitution("aprica", 0.376, DT, 0.75, contact_stiffness=1.2e5, max_evaluations=3)
+    runs = made[0].runs
+    assert cal.simulations == cal.evaluations == len(runs) == 3 and not cal.converged
+    own = {C: _own_rebound(_sim(s, K, C), s) for K, C, _ in runs}
+    closest = min(own, key=lambda C: abs(own[C] - 0.75))
+    assert cal.params["contactDamping"] == closest and closest != min(own)
+    given = pf.damping_for_restitution("aprica", 0.376, DT, 0.75, contact_stiffness=1.2e5)
+    assert given.simulations == given.evaluations                    # no stiffness fit before it
+
+
+def test_dissipative_fit_whose_runs_all_fail_is_not_converged(monkeypatch):
+    """Every drop raises (e.g. a tunnelling head): the residuals are the unit penalty, the fit
+    stays at its start and says so."""
+    from hertz_head_drop.engines.base import EngineError
+
+    def fail(self, scene, K, C):
+        self.simulations += 1
+        raise EngineError("tunnelled")
+    monkeypatch.setattr(pf._Counter, "run", fail)
+    res = pf.calibrate_dissipative(_scene("neonate", 0.3), 0.75, max_evaluations=6)
+    assert res["converged"] is False and res["simulations"] >= 1
+    assert "worst |err| inf % (tol 2.0 %), |restitution err| inf (tol 0.02)" in res["message"]
+    assert "peak_accel_err_pct" not in res                     # no measured row to report

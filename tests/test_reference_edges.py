@@ -200,3 +200,49 @@ def test_cfc_filter_defaults_to_class_1000():
     basis = np.stack([np.sin(2 * np.pi * f * t[mid]), np.cos(2 * np.pi * f * t[mid])], axis=1)
     c, *_ = np.linalg.lstsq(basis, y[mid], rcond=None)
     assert float(np.hypot(*c)) == pytest.approx(_gain(1000, f, fs), abs=1e-4)
+
+
+def test_metrics_of_a_cfc_filtered_trace_use_crashmetrics_filter_values():
+    """metrics(traj, cfc=...) grades the filtered acceleration: its peak and HIC15 are those of the
+    trace filtered by crashmetrics' independent J211 filter at the trace's own sample rate (CFC 60
+    on a 10 kHz, 15 ms Hertz pulse lowers the peak by over 1 %, so class, rate and the filtered
+    signal all matter). Tolerance 1e-6 of the peak: the two filters agree to ~1e-12 away from the ends."""
+    import crashmetrics.signals as csig
+    from hertz_head_drop.engines.metrics import hic as hic_of
+    s = registry.drop("neonate", "aluminium", 0.3)
+    tr0 = HertzEngine(contact_gravity=True).simulate(s)
+    tau = tr0.t_s[-1]
+    dt = 1e-4
+    t = np.round(np.arange(-0.02, tau + 0.02, dt), 12)
+    x, v, a = history_gravity(s.mass_kg, s.stiffness_N_per_m1p5, s.v0_mps, 9.81, t)
+    tr = Trajectory(t, x, v, a, a * s.mass_kg, s.mass_kg, "synthetic", s.name, True)
+    m = metrics(tr, cfc=60)
+    a_f = csig.cfc_filter(t, a / G_MPS2, 60)
+    t0, t1 = contact_interval(tr)
+    inside = (t >= t0) & (t <= t1)
+    peak = float(np.max(a_f[inside]))
+    assert m["peak_accel_g"] == pytest.approx(peak, rel=1e-6)
+    assert peak < 0.99 * float(np.max(a / G_MPS2))                   # the premise: the filter matters here
+    assert m["hic15"] == pytest.approx(hic_of(t, a_f), rel=1e-6)
+    assert m["pulse_width_ms"] == pytest.approx(metrics(tr)["pulse_width_ms"], rel=1e-15)   # from x, unfiltered
+
+
+def test_curve_rms_counts_the_reference_contact_start_sample():
+    """Over the reference contact [0, 4] ms (5 samples, the first at touchdown) a difference of
+    3, 1, 1, 1, 1 (in units of the 10 m/s^2 peak / 10) gives sqrt(13 / 5) / 10 = 16.12 %."""
+    t = np.array([-1.0, 0.0, 1.0, 2.0, 3.0, 4.0, 5.0]) * 1e-3
+    x = np.array([-1.0, 0.0, 1.0, 2.0, 1.0, 0.0, -1.0]) * 1e-3
+    a = np.array([0.0, 0.0, 5.0, 10.0, 5.0, 0.0, 0.0])
+    z = np.zeros_like(t)
+    ref = Trajectory(t, x, z, a, a, 1.0, "ref", "s", True)
+    other = a + np.array([0.0, 3.0, 1.0, 1.0, 1.0, 1.0, 0.0])
+    from hertz_head_drop.engines.metrics import curve_rms_pct
+    got = curve_rms_pct(Trajectory(t, x, z, other, other, 1.0, "e", "s", True), ref)
+    assert got == pytest.approx(100 * math.sqrt(13 / 5) / 10, rel=1e-12)
+
+
+def test_a_dissipative_reference_without_gravity_has_none():
+    s = registry.drop("neonate", "aluminium", 0.3)
+    tr = HertzEngine(contact_gravity=False, restitution=0.75).simulate(s)
+    assert tr.contact_gravity is False
+    assert HertzEngine(restitution=0.75).simulate(s).contact_gravity is True

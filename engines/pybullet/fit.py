@@ -293,13 +293,8 @@ def calibrate(subject: str | DropScene, heights_m: Sequence[float] = (0.30,), ti
         converged = False
         best = min(cache, key=lambda lk: _score(criterion, cache[lk]))
         message = f"engine error during the fit: {e}"
-    if best not in cache:  # final evaluation of the returned point (within budget or not)
-        try:
-            evaluate(best)
-        except _BudgetExhausted:
-            best = min(cache, key=lambda lk: _score(criterion, cache[lk]))
-            converged = False
-            message += "; budget exhausted before the final evaluation"
+    # best is an evaluated point: brentq and bounded Brent return points they evaluated, the
+    # handlers pick from the cache
     achieved = [{k: r[k] for k in ("height_m",) + _ERR_KEYS} for r in cache[best]]
     runner.close()
     K = math.exp(best)
@@ -593,7 +588,6 @@ def calibrate_dissipative(scene: DropScene, restitution: float, damping_formula:
                          r["max_compression_err_pct"] / 100, W_RESTITUTION * r["restitution_err"]])
 
     q0 = np.array([math.log(K0), math.log(C0)])
-    msg = ""
     try:
         res = optimize.least_squares(fun, q0, bounds=(q0 - [2, 6], q0 + [2, 4]), method="trf", diff_step=1e-3,
                                      xtol=1e-6, ftol=1e-8, max_nfev=max_evaluations)
