@@ -1,6 +1,6 @@
 """Stage the package for mutmut and print the command that mutation-tests the core modules.
 
-    python tests/mutation_stage.py /tmp/hhd-mut      # then run the printed commands (~1 h on 2 cores)
+    python tests/mutation_stage.py /tmp/hhd-mut      # then run the printed commands (~15 min for the sample)
 
 mutmut names a mutant after the file's path, while the tests import the package as
 ``hertz_head_drop.*`` (pyproject maps the checkout's folders into it). The stage is therefore
@@ -62,8 +62,15 @@ def main(argv=None) -> int:
         return 2
     d = stage(Path(argv[0]))
     quoted = " ".join(f"'{m}'" for m in MUTANTS)
-    print(f"staged in {d}; now run:\n  cd {d} && HHD_REQUIRE_ENGINES=mujoco,pybullet MPLBACKEND=Agg "
-          f"mutmut run --max-children 2 {quoted}\n  mutmut results   # survivors; mutmut show NAME for the diff")
+    env = "HHD_REQUIRE_ENGINES=mujoco,pybullet MPLBACKEND=Agg"
+    score = ROOT / "tests" / "mutation_score.py"
+    print(f"staged in {d}; now run:\n"
+          f"  cd {d} && export {env}\n"
+          f"  mutmut run --max-children 2 'hertz_head_drop.engines.metrics.x_hic__mutmut_1'   # makes every mutant\n"
+          f"  mutmut run --max-children 2 $(python {score} names --offset 1)      # the sample (README), ~15 min\n"
+          f"  python {score} recheck --offset 1 --tests tests/test_fit_pybullet_mutants.py tests/test_dissipation.py\n"
+          f"  python {score} score --offset 1\n"
+          f"or every core mutant (hours on 2 cores):\n  mutmut run --max-children 2 {quoted}")
     return 0
 
 
