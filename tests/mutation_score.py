@@ -36,6 +36,8 @@ RATE = {"engines.hertz.reference": 3, "engines.metrics": 3, "engines.mujoco.fit"
         "engines.pybullet.fit": 8, "compare.check_model": 1}
 
 R, M = "hertz_head_drop.engines.hertz.reference.", "hertz_head_drop.engines.metrics."
+J, P = "hertz_head_drop.engines.mujoco.fit.", "hertz_head_drop.engines.pybullet.fit."
+C = "hertz_head_drop.compare.check_model."
 EQUIVALENT = {  # name: why no input the code accepts tells the mutant apart (names hold for the code as committed)
     R + "x__check_inputs__mutmut_5": "asarray without dtype=float: every numeric input gives the same floats downstream",
     R + "x__gravity_dmax__mutmut_16": "lower bracket (1.25 v0^2/km) * 0.4 instead of ** 0.4: still below the root, same root",
@@ -58,6 +60,35 @@ EQUIVALENT = {  # name: why no input the code accepts tells the mutant apart (na
     M + "x_hic__mutmut_137": "placeholder dt of masked pairs: masked out",
     M + "x__hic_loop__mutmut_14": "asarray without dtype=float: float input",
     M + "x_cfc_filter__mutmut_86": "asarray without dtype=float: float input",
+    R + "x_history_gravity__mutmut_63": "asarray without dtype=float: integer times give the same floats downstream",
+    R + "x_history_gravity__mutmut_69": "clip floor of s dropped: before contact x, v, a are overwritten by free flight",
+    R + "x_history_gravity__mutmut_88": "y / (+-1) for y * (+-1)",
+    R + "x_history_gravity__mutmut_96": "t < t_half for t <= t_half: v(t_half) = 0 (to the integration error), either sign",
+    M + "x__hic_loop__mutmut_6": "asarray without dtype=float: float input",
+    M + "x__hic_loop__mutmut_16": "asarray without dtype=float: float input",
+    M + "x_hic__mutmut_6": "asarray without dtype=float: float input",
+    M + "x_hic__mutmut_43": "one more trailing zero sample searched: a window ending on a = 0 is never optimal",
+    M + "x_hic__mutmut_84": "block size: only how the pairs are chunked",
+    M + "x_hic__mutmut_117": "the span also holds j = i0: that pair is masked invalid (work only)",
+    M + "x_cfc_filter__mutmut_88": "asarray without dtype=float: float input",
+    M + "x_curve_rms_pct__mutmut_20": "left fill: the queried times start at the trace's own touchdown, inside the trace",
+    M + "x_curve_rms_pct__mutmut_29": "left fill: the queried times start at the trace's own touchdown, inside the trace",
+    M + "x_metrics__mutmut_47": "peak >= 0 for > 0: a zero peak has t10 = t90, so the jerk stays NaN either way",
+    C + "xǁCheckerǁ_grade__mutmut_138": "tol_pct None instead of NaN: the rows' only reader is a DataFrame, where None is NaN",
+    J + "x_calibrate__mutmut_220": "least_squares' default method is 'trf', the value passed",
+    J + "x_max_timestep_within__mutmut_19": "asarray without dtype=float: every grid value goes through float(dt)",
+    J + "x_max_timestep_within__mutmut_26": "check_timestep=None is falsy like False (the engine tests `if self.check_timestep`)",
+    J + "x_tuned__mutmut_26": "one height passed as [h] instead of None: calibrate then uses the same single height",
+    J + "xǁ_Problemǁ__init____mutmut_2": "nthread default: calibrate always passes nthread",
+    J + "xǁ_Problemǁresiduals__mutmut_48": "left fill: the queried times start at the trace's own touchdown, inside the trace",
+    J + "xǁ_Problemǁrun__mutmut_36": "warn None for 0: the engine only tests `or warn`, both falsy",
+    P + "x_calibrate__mutmut_155": "expo >= 0 for > 0: expo is +-0.5",
+    P + "x_calibrate__mutmut_184": "brentq maxiter: each iteration is one counted evaluation after the bracket's two, so the budget "
+                                    "always stops it first",
+    P + "x_damping_for_restitution__mutmut_95": "initial message: every path that returns sets it",
+    P + "x_tradeoff__mutmut_5": "surface names are case-insensitive in the registry",
+    P + "x_tuned__mutmut_39": "criterion dropped: calibrate's default is the same curve_lsq",
+    P + "x_tuned__mutmut_82": "params key: calibrate's params always hold contactDamping (its C, 0 here)",
 }
 
 KILLED = {"killed", "timeout", "segfault"}

@@ -246,3 +246,26 @@ def test_a_dissipative_reference_without_gravity_has_none():
     tr = HertzEngine(contact_gravity=False, restitution=0.75).simulate(s)
     assert tr.contact_gravity is False
     assert HertzEngine(restitution=0.75).simulate(s).contact_gravity is True
+
+
+def test_hic_of_samples_farther_apart_than_the_window_is_zero():
+    """Samples 20 ms apart: no pair fits in 15 ms, so no window and HIC 0, in both implementations."""
+    from hertz_head_drop.engines.metrics import _hic_loop
+    t, a = np.array([0.0, 0.02, 0.04]), np.array([10.0, 50.0, 10.0])
+    assert hic(t, a) == 0.0 and _hic_loop(t, a) == 0.0
+
+
+def test_metrics_grade_the_first_contact_only():
+    """A second, harder contact 3 ms after the first ends (a bounce onto an edge): peak
+    acceleration, peak force, time to peak and pulse width are the first contact's (100 g at
+    2 ms); HIC, as in the standard, is of the whole record (check_model cuts a second strike off
+    before grading)."""
+    t = np.round(np.arange(-1, 15.01, 0.5), 6)
+    x = np.where((t > 0) & (t < 4), 1.0, -1.0) + np.where((t > 7) & (t < 9), 2.0, 0.0)
+    x[(t == 0) | (t == 4)] = 0.0
+    a = np.where((t >= 0) & (t <= 4), 100 - 50 * np.abs(t - 2), 0.0) + np.where((t > 7) & (t < 9), 300.0, 0.0)
+    m = metrics(_tri(t, x, a))
+    assert m["peak_accel_g"] == 100.0 and m["time_to_peak_ms"] == pytest.approx(2.0, rel=1e-12)
+    assert m["peak_force_N"] == pytest.approx(100.0 * G_MPS2, rel=1e-12)
+    assert m["pulse_width_ms"] == pytest.approx(4.0, rel=1e-12)
+    assert m["hic15"] == pytest.approx(hic(t * 1e-3, a), rel=1e-12)
