@@ -595,3 +595,12 @@ def test_tuned_two_heights_and_restitution():
     s = ap[0]
     e = own_rebound(mjcf_model(s.mass_kg, s.head.radius_m, eng.solref, eng.solimp, DT), s.head.radius_m, s.height_m)
     assert r["rebound_velocity_ratio"] == [pytest.approx(e, abs=1e-6)] and abs(e - 0.75) <= 0.02
+
+
+def test_achieved_grades_every_height_after_a_failed_one():
+    """S = 1e4 per unit mass: the 2 m drop tunnels, the 1 cm drop does not; both heights get a
+    row, in the order given (one failure does not end the table)."""
+    s = _scene("neonate", 0.3)
+    rows = fit._achieved(s, [2.0, 0.01], (-1e4, 0.0), (0.1, 0.5, 0.01, 0.001, 2.0))
+    assert [r["height_m"] for r in rows] == [2.0, 0.01]
+    assert "error" in rows[0] and "error" not in rows[1] and math.isfinite(rows[1]["peak_accel_err_pct"])

@@ -479,7 +479,7 @@ def test_tuned_speed_law_record_and_engine():
         assert params["max_law_deviation_pct"] == pytest.approx(dev, abs=5e-4)    # rounded to 3 decimals
         assert params["max_law_deviation_pct"] == round(dev, 3) and dev > 0.01
         worst = max(abs(f[k]) for f in law["fits"] for k in ERR[:3])
-        assert params["worst_err_pct"] == pytest.approx(worst, abs=5e-4)         # rounded to 3 decimals
+        assert params["worst_err_pct"] == round(worst, 3)                      # documented: 3 decimals
         for s in (a, b, c6):
             K = eng.simulate(s).info["contactStiffness"]
             assert K == pytest.approx(c * math.sqrt(2 * G * s.drop_height_m) ** p, rel=1e-12)
@@ -934,3 +934,9 @@ def test_dissipative_fit_whose_runs_all_fail_is_not_converged(monkeypatch):
     assert res["converged"] is False and res["simulations"] >= 1
     assert "worst |err| inf % (tol 2.0 %), |restitution err| inf (tol 0.02)" in res["message"]
     assert "peak_accel_err_pct" not in res                     # no measured row to report
+
+
+def test_budget_exhausted_is_reported_as_false_not_just_falsy(monkeypatch, spy):
+    """converged is a bool in every record (it is written to JSON and compared with `is`)."""
+    cal = pf.calibrate("neonate", [0.3], DT, "peak_accel", max_evaluations=1, engine=spy)
+    assert cal.converged is False and cal.message.startswith("evaluation budget of 1 exhausted")
