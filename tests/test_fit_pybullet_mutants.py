@@ -340,7 +340,7 @@ def test_engine_error_mid_fit_returns_the_best_point(spy):
     # C = 150 N s/m: the undamped-guess K rebounds, the softer K the peak root steps to are
     # too heavily damped to separate: "no rebound" on the last drop
     cal = pf.calibrate("neonate", [0.3], DT, "peak_accel", contact_damping=150.0, engine=spy)
-    assert not cal.converged and cal.message.startswith("engine error during the fit: pybullet: no rebound")
+    assert cal.converged is False and cal.message.startswith("engine error during the fit: pybullet: no rebound")
     s = _scene("neonate", 0.3)
     ok = [k for k, _, _ in spy.runs[:-1]]                  # the drops before the failing one
     peak = _ode(s)["peak_accel_g"]                     # own peak: max force / m of each drop
@@ -366,7 +366,7 @@ def test_engine_error_returns_the_best_of_the_drops_that_ran(monkeypatch):
         cal = pf.calibrate("neonate", [0.3], DT, "pulse_width", engine=eng)
     finally:
         eng.close()
-    assert not cal.converged and cal.message == "engine error during the fit: engine lost its server"
+    assert cal.converged is False and cal.message == "engine error during the fit: engine lost its server"
     s = _scene("neonate", 0.3)
     Ks = [k for k, _, _ in eng.runs[:2]]
     own = [abs(_errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=k), _ode(s))["pulse_width_ms"]) for k in Ks]
