@@ -101,17 +101,22 @@ def lsq():
 
 
 # ------------------------------------------------------------------ references and closed forms
-@pytest.fixture()
-def made(monkeypatch):
-    """The PybulletEngine instances the module builds for itself, in order."""
+def _record_engines(mp) -> list:
+    """Make the module build recording engines (``_Spy``); returns them, in order."""
     out = []
 
-    class Rec(PybulletEngine):
+    class Rec(_Spy):
         def __init__(self, *a, **kw):
             super().__init__(*a, **kw)
             out.append(self)
-    monkeypatch.setattr(pf, "PybulletEngine", Rec)
+    mp.setattr(pf, "PybulletEngine", Rec)
     return out
+
+
+@pytest.fixture()
+def made(monkeypatch):
+    """The PybulletEngine instances the module builds for itself, in order (each records its drops)."""
+    return _record_engines(monkeypatch)
 
 
 def test_hertz_reference_is_the_gravity_kept_hertz_solution():
@@ -672,14 +677,8 @@ def test_diss_ok_thresholds_are_inclusive_and_ignore_the_curve():
 @pytest.fixture(scope="module")
 def diss_fit():
     """calibrate_dissipative on neonate 0.3 m, e 0.75 (exact), every drop recorded."""
-    made = []
-
-    class Rec(_Spy):
-        def __init__(self, *a, **kw):
-            super().__init__(*a, **kw)
-            made.append(self)
     mp = pytest.MonkeyPatch()
-    mp.setattr(pf, "PybulletEngine", Rec)
+    made = _record_engines(mp)
     try:
         res = pf.calibrate_dissipative(_scene("neonate", 0.3), 0.75)
     finally:
@@ -724,13 +723,7 @@ def test_calibrate_dissipative_budget(monkeypatch):
     assert res["simulations"] == 3 and not res["converged"]
     assert res["message"].startswith("evaluation budget 3 exhausted; best point so far; worst |err| ")
     # e = 0.98: 2 zeta sqrt(K m) < K dt, so the start is the floor C = 1e-3 (ln C must exist)
-    made = []
-
-    class Rec(_Spy):
-        def __init__(self, *a, **kw):
-            super().__init__(*a, **kw)
-            made.append(self)
-    monkeypatch.setattr(pf, "PybulletEngine", Rec)
+    made = _record_engines(monkeypatch)
     pf.calibrate_dissipative(_scene("neonate", 0.3), 0.98, max_evaluations=1)
     assert made[0].runs[0][1] == pytest.approx(1e-3, rel=1e-9)
 
@@ -903,13 +896,7 @@ def test_restitution_budget_returns_the_drop_closest_to_the_target(monkeypatch):
     """Out of budget, the damping returned is the one of the drops run whose rebound ratio (measured
     here by the test's own exit-speed interpolation) is closest to the target; with K given, every
     evaluation is one drop."""
-    made = []
-
-    class Rec(_Spy):
-        def __init__(self, *a, **kw):
-            super().__init__(*a, **kw)
-            made.append(self)
-    monkeypatch.setattr(pf, "PybulletEngine", Rec)
+    made = _record_engines(monkeypatch)
     s = _scene("aprica", 0.376)
     cal = pf.damping_for_restitution("aprica", 0.376, DT, 0.75, contact_stiffness=1.2e5, max_evaluations=3)
     runs = made[0].runs
