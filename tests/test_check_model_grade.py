@@ -15,6 +15,8 @@ from tests.helpers import require
 
 require("mujoco")
 
+from tests.test_claims_check_model import _test_corridor  # noqa: E402  (its infant-corridor reader)
+
 from hertz_head_drop.compare import check_model as cm  # noqa: E402
 from hertz_head_drop.engines.base import Trajectory  # noqa: E402
 from hertz_head_drop.engines.hertz import HertzEngine, history_gravity, peaks_gravity  # noqa: E402
@@ -25,16 +27,8 @@ MASS = 0.9        # kg: a user's head mass, not the subject's
 
 
 def _corridor(quantity):
-    """(mean, sd or NaN, table) of the all-direction infant test value in data/infant_drop_tests.csv
-    (the subject's registry name is P14M), or None."""
-    import csv
-    from importlib import resources
-    with resources.files("hertz_head_drop.data").joinpath("infant_drop_tests.csv").open(newline="") as f:
-        for r in csv.DictReader(f):
-            if (r["subject"] == "P14M" and r["kind"] == "test" and r["direction"] == "all"
-                    and float(r["height_m"]) == H and r["quantity"] == quantity):
-                return float(r["mean"]), float(r["sd"]) if r["sd"] else math.nan, r["table"]
-    return None
+    """The infant corridor of the subject (registry name P14M) at H, with or without its SD."""
+    return _test_corridor("P14M", H, quantity, require_sd=False)
 
 
 def _checker(tol=5.0, hic_tol=10.0):

@@ -48,16 +48,17 @@ def _urdf(path, s, K):
     return path
 
 
-def _test_corridor(subject, height_m, quantity):
-    """(mean, sd, table) of the all-direction infant test value in data/infant_drop_tests.csv."""
+def _test_corridor(subject, height_m, quantity, require_sd=True):
+    """(mean, sd, table) of the all-direction infant test value in data/infant_drop_tests.csv;
+    with ``require_sd=False`` also a value printed without an SD (sd NaN)."""
     import csv
     from importlib import resources
     # the installed package's copy (the same file in a checkout, a wheel or a mutation stage)
     with resources.files("hertz_head_drop.data").joinpath("infant_drop_tests.csv").open(newline="") as f:
         for r in csv.DictReader(f):
-            if (r["subject"] == subject and r["kind"] == "test" and r["direction"] == "all" and r["sd"]
-                    and float(r["height_m"]) == height_m and r["quantity"] == quantity):
-                return float(r["mean"]), float(r["sd"]), r["table"]
+            if (r["subject"] == subject and r["kind"] == "test" and r["direction"] == "all"
+                    and (r["sd"] or not require_sd) and float(r["height_m"]) == height_m and r["quantity"] == quantity):
+                return float(r["mean"]), float(r["sd"]) if r["sd"] else math.nan, r["table"]
     return None
 
 

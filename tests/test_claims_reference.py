@@ -141,10 +141,12 @@ def _gain(cfc, f_hz, fs_hz):
     return 1.0 / (1.0 + (math.tan(math.pi * f_hz * T) / math.tan(math.pi * 2.0775 * cfc * T)) ** 4)
 
 
-def _measured_gain(f_hz, fs_hz, cfc):
+def _measured_gain(f_hz, fs_hz, cfc=None):
+    """(gain, phase) of cfc_filter on a sine, fitted away from the ends; cfc None: its default class."""
     n = int(round(0.2 * fs_hz))
     t = np.arange(n) / fs_hz
-    y = cfc_filter(np.sin(2 * np.pi * f_hz * t), fs_hz, cfc)
+    sine = np.sin(2 * np.pi * f_hz * t)
+    y = cfc_filter(sine, fs_hz) if cfc is None else cfc_filter(sine, fs_hz, cfc)
     mid = slice(n // 4, 3 * n // 4)                        # far from the ends' transients
     basis = np.stack([np.sin(2 * np.pi * f_hz * t[mid]), np.cos(2 * np.pi * f_hz * t[mid])], axis=1)
     c, *_ = np.linalg.lstsq(basis, y[mid], rcond=None)

@@ -190,16 +190,9 @@ def test_cfc_filter_defaults_to_class_1000():
     """The documented default class is CFC 1000 (what a head accelerometer channel uses): the
     gain at 1 kHz sampled at 100 kHz is the J211 response of class 1000 (to 1e-4 as in the J211
     test; class 1001 moves it by more)."""
-    from tests.test_claims_reference import _gain
-    fs, f = 1e5, 1000.0
-    n = int(0.2 * fs)
-    t = np.arange(n) / fs
-    from hertz_head_drop.engines.metrics import cfc_filter
-    y = cfc_filter(np.sin(2 * np.pi * f * t), fs)
-    mid = slice(n // 4, 3 * n // 4)
-    basis = np.stack([np.sin(2 * np.pi * f * t[mid]), np.cos(2 * np.pi * f * t[mid])], axis=1)
-    c, *_ = np.linalg.lstsq(basis, y[mid], rcond=None)
-    assert float(np.hypot(*c)) == pytest.approx(_gain(1000, f, fs), abs=1e-4)
+    from tests.test_claims_reference import _gain, _measured_gain
+    gain, _ = _measured_gain(1000.0, 1e5)
+    assert gain == pytest.approx(_gain(1000, 1000.0, 1e5), abs=1e-4)
 
 
 def test_metrics_of_a_cfc_filtered_trace_use_crashmetrics_filter_values():
