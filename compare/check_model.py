@@ -411,7 +411,8 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
           out: str | Path = "results/check_model", tol_pct: float = 5.0, hic_tol_pct: float = 10.0,
           timestep_s: float | None = None, mass_kg: float | None = None, whole_model: bool = False,
           restitution: float | None = None, damping_formula: str = "exact", impact_site: str | None = None,
-          package_roots=None, duration_s: float | None = None) -> dict:
+          package_roots=None, duration_s: float | None = None, scenarios=(), floor=None,
+          keyframe: str | None = None) -> dict:
     """Run the check and write every output; returns the JSON record (``passed`` is the verdict
     of the last isolated-head stage: the patched model when ``apply`` is given; the
     ``whole_model`` stage, graded against the force-law reference in the same model, too)."""
@@ -499,11 +500,27 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
             whole_head = ck.isolate(patched_w, body, geom, mass_kg)
         runs["whole_model"] = ck.run_whole(whole_head, "whole_model")
         whole = runs["whole_model"]["whole"]
+    falls = []
+    if scenarios:
+        from hertz_head_drop.compare import own_fall
+        if engine != "mujoco":
+            raise CheckError(f"check_model: --scenario is MuJoCo only (it steps the whole model); use --engine mujoco")
+        falls = own_fall.scenario_stage(model_path, head.body_name, scenarios, subject_c, ck.surface, dt,
+                                        patched=(patched if params is not None else None), params=apply,
+                                        floor=floor, keyframe=keyframe, restitution=restitution,
+                                        package_roots=package_roots,
+                                        geoms=([r["name"] if r["named"] else r["id"] for r in head.records]
+                                               if head.selector == "geom" else None))
     rows = pd.DataFrame([r for run in runs.values() for r in run["rows"]])
     fits = pd.DataFrame([f for run in runs.values() for f in run["fits"]])
     verdict_stages = [last] + (["whole_model"] if whole_model else [])
     graded = rows[rows.stage.isin(verdict_stages) & rows.metric.isin(GRADED)]
     passed = bool(graded["pass"].astype(bool).all())
+    if falls:
+        from hertz_head_drop.compare import own_fall
+        fall_ok = own_fall.verdict(falls)
+        verdict_stages.append("own_falls")
+        passed = passed and fall_ok is not False
     figs = _figures(out, runs, head.name)
     sc0 = reference_scene(subject_c, ck.surface, heights[0], head.mass_kg, dt)
     E_star = sc0.effective_modulus_Pa
@@ -533,15 +550,19 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
         "notes": head.notes + [n for run in runs.values() for n in run["notes"]],
         "applied": applied, "applied_whole": applied_whole, "figures": figs,
         "whole_model": whole,
+        **({"own_falls": [r.to_dict() for r in falls]} if falls else {}),
         "files": {"csv": str(out / "check.csv"), "json": str(out / "check.json"), "report": str(out / "report.md")},
     }
     io.write_csv(out / "check.csv", rows)
     io.write_json(out / "check.json", record)
-    io.write_text(out / "report.md", report_md(record, rows, fits))
+    if falls:
+        io.write_csv(out / "own_falls.csv", pd.DataFrame(own_fall.rows(falls)))
+        record["files"]["own_falls_csv"] = str(out / "own_falls.csv")
+    io.write_text(out / "report.md", report_md(record, rows, fits, falls))
     return record
 
 
-def report_md(rec: dict, rows: pd.DataFrame, fits: pd.DataFrame) -> str:
+def report_md(rec: dict, rows: pd.DataFrame, fits: pd.DataFrame, falls=()) -> str:
     from hertz_head_drop.compare.report import md_table
     g = rec["geometry"]
     tol = rec["tolerance_pct"]
@@ -594,6 +615,9 @@ def report_md(rec: dict, rows: pd.DataFrame, fits: pd.DataFrame) -> str:
           "empty where the paper gives no SD or no test at that height.", ""]
     if rec.get("whole_model"):
         L += whole_model_md(rec["whole_model"], rec)
+    if falls:
+        from hertz_head_drop.compare import own_fall
+        L += own_fall.report_md(falls)
     for key, stage in (("applied", "applied"), ("applied_whole", "whole_model")):
         if rec.get(key):
             a = rec[key]
@@ -711,6 +735,12 @@ def main(argv=None) -> int:
                     help="directory holding ROS packages (or a package itself) for package:// paths in a URDF; "
                          "repeatable; $ROS_PACKAGE_PATH is searched after it")
     ap.add_argument("--duration", type=float, help="s simulated after touchdown (default: 10 Hertz pulses, >= 0.1 s)")
+    ap.add_argument("--scenario", action="append",
+                    help="grade the whole model in a fall of its own (MuJoCo; repeatable): drop:SITE:H (SITE lead, "
+                         "crown, forehead, occiput, left, right, underside), topple:back|forward|left|right[:DEG], "
+                         "keyframe:NAME, state:FILE.json")
+    ap.add_argument("--floor", help="the model's floor geom for --scenario (default: its only world plane)")
+    ap.add_argument("--keyframe", help="the pose --scenario topple/drop starts from (default: the reference pose)")
     add_restitution_args(ap)
     args = list(sys.argv[1:] if argv is None else argv)
     if any(x in ("--protocol=list",) for x in args) or any(
@@ -732,7 +762,8 @@ def main(argv=None) -> int:
                     surface=a.surface, apply=a.apply, out=a.out, tol_pct=a.tol_pct, hic_tol_pct=a.hic_tol_pct,
                     timestep_s=a.timestep, mass_kg=a.mass, whole_model=a.whole_model,
                     restitution=a.restitution, damping_formula=a.damping_formula, impact_site=a.impact_site,
-                    package_roots=a.package_root, duration_s=a.duration)
+                    package_roots=a.package_root, duration_s=a.duration, scenarios=a.scenario or (),
+                    floor=a.floor, keyframe=a.keyframe)
     except (SceneError, EngineError, ValueError, OSError) as e:   # CheckError is a ValueError
         print(_error_line(e), file=sys.stderr)
         return 2
@@ -745,6 +776,17 @@ def main(argv=None) -> int:
         print(f"whole_model {r['height_m']:5.2f} m: peak {r['peak_accel_g']:.4g} g (force-law reference "
               f"{r['reference_peak_accel_g']:.4g} g), F/(k x^1.5) at the force peak {r['force_law_ratio_at_peak']:.4g}, "
               f"m_eff {r['m_eff_kg']:.4g} kg (head {r['head_mass_kg']:.4g} kg, whole model {r['total_mass_kg']:.4g} kg)")
+    for r in rec.get("own_falls", []):
+        for su in r["setups"]:
+            m, dep = su["metrics"], su["departures_pct"]
+            if not m.get("head_strike"):
+                print(f"  own fall {r['scenario']} {su['setup']}: no head strike (not graded)")
+                continue
+            print(f"  own fall {r['scenario']} {su['setup']}: m_eff {m['m_eff_touchdown_kg']:.4g} kg, F/(k x^1.5) "
+                  f"{m['force_law_ratio_at_peak']:.4g} at the peak ({m['force_law_ratio_min']:.4g}-"
+                  f"{m['force_law_ratio_max']:.4g}), peak {dep['peak_accel_g']:+.2f} %, pulse "
+                  f"{dep['pulse_width_ms']:+.2f} %, compression {dep['max_compression_mm']:+.2f} %, HIC15 "
+                  f"{dep['hic15']:+.2f} % vs the force law in that fall: {'PASS' if su['passed'] else 'FAIL'}")
     passed = rec["passed"]
     if proto is not None:
         try:

@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "golden"
 PROV_LINE = re.compile(r"generated \S+ by (`|<code>).*?(`|</code>);")
 PROVENANCE_KEYS = ("date_utc", "command", "commit", "git_commit")
-COMMIT = re.compile(r"\b[0-9a-f]{40}\b")
+COMMIT = re.compile(r"\b[0-9a-f]{40}\b(\+dirty)?")
 
 
 def _humanoid() -> str:

@@ -101,6 +101,7 @@ class HertzForce:
         self._mine = np.zeros(model.nv)
         self.force_N = 0.0
         self.x_m = 0.0
+        self.geom = -1              # the head geom the force acts on (the deepest)
 
     def apply(self, data) -> float:
         m = self.model
@@ -108,7 +109,7 @@ class HertzForce:
         mujoco.mj_comPos(m, data)
         data.qfrc_applied -= self._mine
         self._mine[:] = 0.0
-        dist, p, _ = deepest_point(m, data, self.geoms, self.floor)
+        dist, p, self.geom = deepest_point(m, data, self.geoms, self.floor)
         x = -dist if math.isfinite(dist) else 0.0
         f = 0.0
         if x > 0:
