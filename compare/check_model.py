@@ -411,8 +411,8 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
           out: str | Path = "results/check_model", tol_pct: float = 5.0, hic_tol_pct: float = 10.0,
           timestep_s: float | None = None, mass_kg: float | None = None, whole_model: bool = False,
           restitution: float | None = None, damping_formula: str = "exact", impact_site: str | None = None,
-          package_roots=None, duration_s: float | None = None, scenarios=(), floor=None,
-          keyframe: str | None = None) -> dict:
+          package_roots=None, duration_s: float | None = None, scenarios=None, floor=None,
+          keyframe: str | None = None, isolated_only: bool = False) -> dict:
     """Run the check and write every output; returns the JSON record (``passed`` is the verdict
     of the last isolated-head stage: the patched model when ``apply`` is given; the
     ``whole_model`` stage, graded against the force-law reference in the same model, too)."""
@@ -501,6 +501,12 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
         runs["whole_model"] = ck.run_whole(whole_head, "whole_model")
         whole = runs["whole_model"]["whole"]
     falls = []
+    if scenarios is None and not isolated_only and engine == "mujoco" and not whole_model:
+        # (--whole-model asks for the head-leading whole-model stage itself, graded there)
+        from hertz_head_drop.compare import own_fall
+        scenarios = own_fall.default_scenarios(model_path, head, heights, package_roots)
+    if isolated_only:
+        scenarios = ()
     if scenarios:
         from hertz_head_drop.compare import own_fall
         if engine != "mujoco":
@@ -739,6 +745,9 @@ def main(argv=None) -> int:
                     help="grade the whole model in a fall of its own (MuJoCo; repeatable): drop:SITE:H (SITE lead, "
                          "crown, forehead, occiput, left, right, underside), topple:back|forward|left|right[:DEG], "
                          "keyframe:NAME, state:FILE.json")
+    ap.add_argument("--isolated-only", action="store_true",
+                    help="grade the isolated head only (the certification-style test); by default a MuJoCo head "
+                         "attached to a body is also graded in the whole model falling head-first from each height")
     ap.add_argument("--floor", help="the model's floor geom for --scenario (default: its only world plane)")
     ap.add_argument("--keyframe", help="the pose --scenario topple/drop starts from (default: the reference pose)")
     add_restitution_args(ap)
@@ -762,8 +771,8 @@ def main(argv=None) -> int:
                     surface=a.surface, apply=a.apply, out=a.out, tol_pct=a.tol_pct, hic_tol_pct=a.hic_tol_pct,
                     timestep_s=a.timestep, mass_kg=a.mass, whole_model=a.whole_model,
                     restitution=a.restitution, damping_formula=a.damping_formula, impact_site=a.impact_site,
-                    package_roots=a.package_root, duration_s=a.duration, scenarios=a.scenario or (),
-                    floor=a.floor, keyframe=a.keyframe)
+                    package_roots=a.package_root, duration_s=a.duration, scenarios=a.scenario,
+                    floor=a.floor, keyframe=a.keyframe, isolated_only=a.isolated_only)
     except (SceneError, EngineError, ValueError, OSError) as e:   # CheckError is a ValueError
         print(_error_line(e), file=sys.stderr)
         return 2

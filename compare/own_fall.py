@@ -300,3 +300,34 @@ def report_md(results: list[FallResult]) -> list[str]:
     L += ["", "`HeadContact` (Python: `hertz_head_drop.HeadContact(model, body, subject)`) keeps the head-floor force "
           "on the law per step in any fall; `mode=\"applied\"` is the reference above.", ""]
     return L
+
+
+def attached_bodies(model_path, head, package_roots=None) -> int:
+    """How many bodies besides the head's subtree fall with the head (0: a free head on its own);
+    a head selected as a geom counts the other collision geoms of its body as attached too."""
+    from pathlib import Path
+    from hertz_head_drop.engines.mujoco.head_contact import collides, find_body, subtree_bodies
+    from hertz_head_drop.engines.mujoco.user_model import load_mujoco_spec
+    _, m = load_mujoco_spec(Path(model_path), package_roots)
+    bid = find_body(m, head.body_name)
+    root = bid
+    while int(m.body_parentid[root]) != 0:
+        root = int(m.body_parentid[root])
+    n = len(subtree_bodies(m, root)) - len(subtree_bodies(m, bid))
+    if head.selector == "geom":
+        own = {int(r["id"]) for r in head.records}
+        n += sum(1 for g in range(m.ngeom) if int(m.geom_bodyid[g]) in subtree_bodies(m, bid)
+                 and g not in own and collides(m, g))
+    return n
+
+
+def default_scenarios(model_path, head, heights_m, package_roots=None) -> tuple[str, ...]:
+    """The verdict is about the user's model: a head attached to anything is also graded in the
+    whole model falling head-first (``drop:lead:H``) from each height; a free head is not."""
+    n = attached_bodies(model_path, head, package_roots)
+    if not n:
+        return ()
+    head.notes.append(f"the head is attached ({n} other bodies or geoms fall with it): the verdict includes the whole "
+                      "model falling head-first from each height on its own floor (scenario drop:lead:H); --scenario "
+                      "grades your own fall, --isolated-only the isolated head alone")
+    return tuple(f"drop:lead:{h:g}" for h in heights_m)

@@ -7,6 +7,8 @@
     run = cal.simulate(scene)                         # a DropResult: trajectory + metrics
     rec = hhd.export("mujoco", "9mo", "results/export", heights_m=(0.15, 0.3))
     chk = hhd.check_model("my_dummy.xml", "9mo", geom="head", out="results/check")
+    hc = hhd.HeadContact(model, body="head", subject="11mo")   # your own MuJoCo loop: hc.step(data)
+    fall = hhd.check_fall("mimo.xml", "head", "topple:back")    # your own fall, graded in the same model
 
 Units are SI throughout (m, kg, s, Pa, N); metrics carry their unit in their name
 (``peak_accel_g``, ``pulse_width_ms``, ...; :data:`engines.metrics.METRIC_UNITS`).
@@ -26,7 +28,17 @@ from hertz_head_drop.engines.metrics import metrics
 from hertz_head_drop.scenes import DropScene, EngineSettings, Head, Surface, registry
 
 __all__ = ["drop_scene", "hertz", "simulate", "calibrate", "export", "check_model", "run_all", "metrics", "example_model",
-           "DropResult", "Calibration", "DropScene", "Head", "Surface", "EngineSettings"]
+           "DropResult", "Calibration", "DropScene", "Head", "Surface", "EngineSettings", "HeadContact", "check_fall"]
+
+
+def __getattr__(name: str):   # MuJoCo-only names, imported on first use
+    if name == "HeadContact":
+        from hertz_head_drop.engines.mujoco.head_contact import HeadContact
+        return HeadContact
+    if name == "check_fall":
+        from hertz_head_drop.compare.own_fall import check_fall
+        return check_fall
+    raise AttributeError(f"module 'hertz_head_drop.api' has no attribute {name!r}")
 
 
 @dataclass(frozen=True)

@@ -51,7 +51,7 @@ def m_diag_on(path) -> bool:
 def test_mjcf_head_geom_fails_as_given_and_passes_after_apply(tmp_path, mujoco_params):
     out = tmp_path / "mj"
     rc = cm.main([str(HUMANOID_MJCF), "--geom", "head", "--subject", "9mo", "--heights", "0.15,0.3",
-                  "--apply", str(mujoco_params), "--out", str(out)])
+                  "--apply", str(mujoco_params), "--out", str(out), "--isolated-only"])
     assert rc == 0
     rows = pd.read_csv(out / "check.csv")
     rec = json.loads((out / "check.json").read_text())

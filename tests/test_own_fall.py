@@ -299,3 +299,44 @@ def test_check_model_bad_scenario_is_one_line_exit_2(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 2
     assert r.stderr.strip().count("\n") == 0 and "direction 'up'" in r.stderr
+
+
+def test_an_explicit_head_floor_pair_is_switched_off_and_the_law_applied():
+    """pair_head.xml: the head touches the floor only through a <pair>; the applied law replaces it."""
+    model = mujoco.MjModel.from_xml_path(str(ROOT / "tests" / "fixtures" / "pair_head.xml"))
+    model.opt.timestep = 1e-5
+    fall = F.prepare(model, "head", "drop:underside:0.3")
+    hc = HeadContact(model, "head", k_N_per_m1p5=K, quiet=True)
+    assert any("<pair> head_floor" in n for n in hc.notes)
+    st = F.rollout(fall, hc)
+    d = mujoco.MjData(model)
+    d.qpos[:] = fall.qpos
+    d.qvel[:] = fall.qvel
+    native = 0
+    for _ in range(len(st.t_s)):
+        hc.step(d)
+        native += d.ncon
+    assert native == 0                      # no native head-floor contact was ever made
+    got = own_fall.analyse(st, K)
+    ref = _ode(2.1594, K, math.sqrt(2 * G * 0.3))
+    assert got["peak_accel_g"] == pytest.approx(ref["peak_accel_g"], rel=2e-4)
+
+
+def test_the_verdict_is_about_the_users_model_when_the_head_is_attached(tmp_path, export_11mo):
+    """An attached head: the isolated stage is kept, and the whole body's head-first fall decides too."""
+    from hertz_head_drop.compare import check_model as cm
+    import pybullet_data
+    humanoid = Path(pybullet_data.getDataPath()) / "mjcf" / "humanoid.xml"
+    rec = cm.check(humanoid, "11mo", geom="head", heights_m=[0.3], apply=str(export_11mo), out=tmp_path / "h")
+    assert rec["verdict_stages"] == ["applied", "own_falls"]
+    assert [r["scenario"] for r in rec["own_falls"]] == ["drop:lead:0.3"]
+    rows = __import__("pandas").read_csv(tmp_path / "h" / "check.csv")
+    assert rows[(rows.stage == "applied") & rows.metric.isin(["peak_accel_g"])]["pass"].all()   # isolated: PASS
+    assert not rec["passed"]                                   # the pasted file fails in the whole body
+    assert any("the head is attached" in n for n in rec["notes"])
+    # a free head (nothing attached) is graded as before
+    free = cm.check(ROOT / "tests" / "fixtures" / "chin_strike.xml", "11mo", body="head", heights_m=[0.3],
+                    out=tmp_path / "f")
+    assert "own_falls" not in free["verdict_stages"] and "own_falls" not in free
+    iso = cm.check(humanoid, "11mo", geom="head", heights_m=[0.3], out=tmp_path / "i", isolated_only=True)
+    assert iso["verdict_stages"] == ["as_given"]

@@ -31,6 +31,12 @@ class MujocoBackend(EngineBackend):
                           "in peak acceleration and -11.7 to -11.8 % in HIC15 at 2.0 m (the four age groups, dt 1e-4 s); "
                           "a fit over 0.15, 0.30 and 2.0 m stays within 0.8 %")
 
+    def example_models(self):
+        """MIMo, the 18-month infant body (trieschlab/MIMo, MIT), in the suite's own drop scene."""
+        from pathlib import Path
+        from hertz_head_drop import scenes
+        return {"mimo": Path(scenes.__file__).resolve().parent / "mimo" / "mimo_scene.xml"}
+
     def version(self) -> str:
         import mujoco
         return mujoco.__version__

@@ -42,6 +42,7 @@ DIRECTIONS = ("back", "forward", "left", "right")
 SITES = ("lead", "crown", "forehead", "occiput", "left", "right", "underside")
 AFTER_PULSE_S = 0.005        # the rollout goes on this long after the head's first force pulse ends
 MAX_FALL_S = 3.0             # a fall whose head has not touched by then is reported as no head strike
+NEAR_M = 0.01               # m_eff is recorded while the head is this close to the floor
 
 
 @dataclass
@@ -374,7 +375,7 @@ def rollout(fall: Fall, contact=None, duration_s: float | None = None) -> FallSt
         t[i], z[i], vz[i] = d.time, d.xipos[hid][2], float(jac[2] @ d.qvel)
         dist, p, _ = deepest_point(m, d, geoms, fall.floor)
         x[i] = -dist if math.isfinite(dist) else -np.inf
-        if x[i] > -1e-3:   # near or in contact: the effective mass there
+        if x[i] > -NEAR_M:   # near or in contact (a geom margin makes force before touch): the effective mass there
             mujoco.mj_crb(m, d)
             mujoco.mj_factorM(m, d)
             me[i] = effective_mass(m, d, hid, p)

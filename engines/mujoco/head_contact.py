@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 from typing import Sequence
 
@@ -111,6 +112,9 @@ def find_body(model, body: str | int) -> int:
             raise HeadContactError(f"head body index {body} is not a body of this model (1..{model.nbody - 1})")
         return int(body)
     bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, str(body))
+    idx = re.fullmatch(r"body#?(\d+)", str(body))
+    if bid < 0 and idx and 0 < int(idx.group(1)) < model.nbody:   # an unnamed body by its index in the user's model
+        bid = int(idx.group(1))
     if bid < 0:
         names = [n for n in (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(1, model.nbody)) if n]
         raise HeadContactError(f"head body {body!r} is not in the model; give one of: {', '.join(names[:40])}")
