@@ -20,4 +20,10 @@
             <include file="MIMo_model.xml"/>
         </body>
     </worldbody>
+    <!-- poses of the falls the suite studies (generated: hips flexed 90 deg for sitting; the lowest
+         point on the floor); MIMo's joint springs act from the reference pose, so the legs move as it falls -->
+    <keyframe>
+        <key name="standing" qpos="0 0 0.329 1 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0"/>
+        <key name="sitting" qpos="0 0 0.0479 1 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -1.5708 0 0 0 0 0 0 0 -1.5708 0 0 0 0 0 0 0"/>
+    </keyframe>
 </mujoco>
