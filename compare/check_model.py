@@ -516,7 +516,8 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
                                         floor=floor, keyframe=keyframe, restitution=restitution,
                                         package_roots=package_roots,
                                         geoms=([r["name"] if r["named"] else r["id"] for r in head.records]
-                                               if head.selector == "geom" else None))
+                                               if head.selector == "geom" else None),
+                                        head=head, out=out, params_record=params)
     rows = pd.DataFrame([r for run in runs.values() for r in run["rows"]])
     fits = pd.DataFrame([f for run in runs.values() for f in run["fits"]])
     verdict_stages = [last] + (["whole_model"] if whole_model else [])

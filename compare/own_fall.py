@@ -41,6 +41,16 @@ TARGETS_PCT = {"force_law_ratio_at_peak": 2.0, "force_law_ratio_range": 5.0, "pe
 DEPARTURE_METRICS = ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "hic15")
 
 
+PATCH_MASS_TOL = 0.02       # a static patch's law holds while m_eff stays within 2 % of the mass it was built for
+
+
+def _built_for_kg(model) -> float | None:
+    """The effective mass a patched file was built for (``hertz_head_drop_m_eff_kg``), if any."""
+    import mujoco
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, "hertz_head_drop_m_eff_kg")
+    return float(model.numeric_data[model.numeric_adr[i]]) if i >= 0 else None
+
+
 def analyse(st, k_N_per_m1p5: float) -> dict:
     """The head's first pulse in a fall (module docstring); ``st`` is ``engines.mujoco.fall.FallStates``."""
     F, x, dt, g = st.force_N, st.x_m, st.timestep_s, st.gravity_mps2
@@ -167,12 +177,14 @@ class FallResult:
 
 def check_fall(model_path, body: str, scenario: str, subject: str = "11mo", surface: str = "aluminium",
                setups: dict | None = None, timestep_s: float = 1e-4, floor=None, keyframe: str | None = None,
-               restitution: float | None = None, package_roots=None, geoms=None) -> FallResult:
+               restitution: float | None = None, package_roots=None, geoms=None, more_setups=None) -> FallResult:
     """Grade the head contact of ``model_path`` in one scenario.
 
     ``setups``: name -> ``(model_path, contact_factory)``; ``contact_factory(model)`` returns a
     :class:`HeadContact` or None (the model's own contact). Default: ``{"as_given": (model_path,
-    None)}``. The reference is ``HeadContact(mode="applied")`` in ``model_path`` itself."""
+    None)}``. ``more_setups(reference_metrics)`` adds set-ups built from the reference (a patch
+    made for this fall's effective mass). The reference is ``HeadContact(mode="applied")`` in
+    ``model_path`` itself."""
     from hertz_head_drop.engines.mujoco import fall as fl
     from hertz_head_drop.engines.mujoco.head_contact import HeadContact, law_stiffness
     k = law_stiffness(subject, surface)
@@ -186,6 +198,8 @@ def check_fall(model_path, body: str, scenario: str, subject: str = "11mo", surf
     ref["contact"] = "reference: exact force law k x^1.5" + (f" with restitution {restitution:g}" if restitution
                                                              else "")
     results = []
+    if more_setups is not None:
+        setups = {**setups, **more_setups(ref)}
     for name, (path, factory) in setups.items():
         m_, n_ = fl.load(path, body, timestep_s, package_roots, floor, keyframe)
         f_ = fl.prepare(m_, body, scenario, floor=floor, keyframe=keyframe, geoms=geoms)
@@ -193,6 +207,16 @@ def check_fall(model_path, body: str, scenario: str, subject: str = "11mo", surf
         if contact is not None:
             notes.extend(f"{name}: {n}" for n in contact.notes)
         met = analyse(fl.rollout(f_, contact), k)
+        built = _built_for_kg(m_)
+        if built is not None and met.get("head_strike"):
+            met["patch_built_for_m_eff_kg"] = built
+            r_ = met["m_eff_touchdown_kg"] / built
+            if abs(r_ - 1) > PATCH_MASS_TOL:
+                met.setdefault("notes", []).append(
+                    f"this patch was built for an effective mass of {built:.4g} kg; in this fall the head contact sees "
+                    f"{met['m_eff_touchdown_kg']:.4g} kg at touchdown ({r_:.3g} x), outside the +-{PATCH_MASS_TOL:.0%} "
+                    "where its law holds (diagexact: force ~ m_eff / m_built): use HeadContact in your loop, or "
+                    "check-model --apply --scenario for this fall")
         dep, ok, failed = grade(met, ref)
         results.append(SetupResult(name, met, dep, ok, failed))
     if not ref.get("head_strike"):
@@ -219,10 +243,13 @@ def _head_radius_m(model_path, body: str, geom_name: str) -> float:
 
 def scenario_stage(model_path, body: str, scenarios, subject: str, surface: str, timestep_s: float,
                    patched=None, params=None, floor=None, keyframe: str | None = None,
-                   restitution: float | None = None, package_roots=None, geoms=None) -> list[FallResult]:
+                   restitution: float | None = None, package_roots=None, geoms=None, head=None, out=None,
+                   params_record: dict | None = None) -> list[FallResult]:
     """check_model ``--scenario``: each scenario graded for the model as given, the patched file
-    (``--apply``) and, with an export, ``HeadContact(mode="scaled")``. The verdict set-up is the
-    last file: the patched model if there is one, else the model as given."""
+    (``--apply``, built for the isolated head), with an export a patch built for this fall's
+    effective mass at touchdown (``*_patched_<scenario>.xml``, written to ``out``) and
+    ``HeadContact(mode="scaled")``. The verdict set-up is the file check-model hands the user for
+    that fall: the patch built for it, else the ``--apply`` patch, else the model as given."""
     from hertz_head_drop.engines.mujoco.head_contact import HeadContact
     setups = {"as_given": (model_path, None)}
     if patched is not None:
@@ -230,11 +257,15 @@ def scenario_stage(model_path, body: str, scenarios, subject: str, surface: str,
     if params is not None:
         setups["head_contact_scaled"] = (model_path, lambda m: HeadContact(m, body, params=params, mode="scaled",
                                                                            floor=floor, geoms=geoms, quiet=True))
-    out = []
+    results = []
     for s in scenarios:
+        more = None
+        if params_record is not None and head is not None and out is not None:
+            more = _fall_patch(head, params_record, out, s)
         r = check_fall(model_path, body, s, subject, surface, setups, timestep_s, floor, keyframe, restitution,
-                       package_roots, geoms)
-        verdict_setup = "patched" if patched is not None else "as_given"
+                       package_roots, geoms, more)
+        names = [su.setup for su in r.setups]
+        verdict_setup = next(n for n in ("patched_for_this_fall", "patched", "as_given") if n in names)
         for su in r.setups:
             su.metrics["verdict_setup"] = su.setup == verdict_setup
         for su in [SetupResult("reference", r.reference)] + r.setups:
@@ -247,8 +278,28 @@ def scenario_stage(model_path, body: str, scenarios, subject: str, surface: str,
                         f"compression {su.metrics['max_compression_mm']:.1f} mm is "
                         f"{su.metrics['strain_pct_of_radius']:.0f} % of the head radius {rad * 1e3:.1f} mm (beyond "
                         f"{STRAIN_LIMIT:.0%}, Hertz's small-strain premise no longer holds)")
-        out.append(r)
-    return out
+        results.append(r)
+    return results
+
+
+def _slug(text: str) -> str:
+    import re
+    return re.sub(r"[^A-Za-z0-9.]+", "_", text).strip("_")
+
+
+def _fall_patch(head, params_record: dict, out, scenario: str):
+    """A set-up maker: the export patched into the model, re-calibrated for the effective mass the
+    reference sees at touchdown in this fall (``engines.mujoco.user_model.apply_mujoco``)."""
+    from pathlib import Path
+    from hertz_head_drop.engines.mujoco.user_model import apply_mujoco
+
+    def make(ref: dict) -> dict:
+        if not ref.get("head_strike"):
+            return {}
+        path = Path(out) / f"{Path(head.model_path).stem}_patched_{_slug(scenario)}.xml"
+        apply_mujoco(head, params_record, path, m_eff_kg=ref["m_eff_touchdown_kg"], impact=f"scenario {scenario}")
+        return {"patched_for_this_fall": (path, None)}
+    return make
 
 
 def verdict(results: list[FallResult]) -> bool | None:

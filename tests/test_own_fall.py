@@ -289,7 +289,18 @@ def test_check_model_scenarios_on_mimo_grade_the_users_fall(tmp_path, export_11m
     assert setups["patched"]["metrics"]["m_eff_touchdown_kg"] == pytest.approx(10.27, rel=0.01)
     assert fall["reference"]["force_law_ratio_at_peak"] == pytest.approx(1.0, abs=1e-9)
     csv = (out / "own_falls.csv").read_text().splitlines()
-    assert csv[0].startswith("scenario,setup,") and len(csv) == 1 + 4     # reference + 3 set-ups
+    assert csv[0].startswith("scenario,setup,") and len(csv) == 1 + 5     # reference + 4 set-ups
+    # the isolated patch says where it holds, and that this fall is outside it
+    built = setups["patched"]["metrics"]["patch_built_for_m_eff_kg"]
+    assert built == pytest.approx(1.7748, rel=1e-3)                          # the isolated head's mass
+    assert any("outside the +-2%" in n and "HeadContact" in n for n in setups["patched"]["metrics"]["notes"])
+    # the patch check-model writes for this fall is built for the effective mass the reference sees there
+    own = setups["patched_for_this_fall"]["metrics"]
+    # (the file stores it to 6 significant digits)
+    assert own["patch_built_for_m_eff_kg"] == pytest.approx(fall["reference"]["m_eff_touchdown_kg"], rel=1e-5)
+    assert not any("outside" in n for n in own.get("notes", []))
+    assert (out / "mimo_scene_patched_drop_lead_0.3.xml").is_file()
+    assert own["verdict_setup"] and not setups["patched"]["metrics"]["verdict_setup"]
     assert "own fall drop:lead:0.3 patched" in r.stdout and "FAIL" in r.stdout
 
 
