@@ -501,7 +501,7 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
         runs["whole_model"] = ck.run_whole(whole_head, "whole_model")
         whole = runs["whole_model"]["whole"]
     falls = []
-    if scenarios is None and not isolated_only and engine == "mujoco" and not whole_model:
+    if scenarios is None and not isolated_only and backend.whole_model and not whole_model:
         # (--whole-model asks for the head-leading whole-model stage itself, graded there)
         from hertz_head_drop.compare import own_fall
         scenarios = own_fall.default_scenarios(model_path, head, heights, package_roots)
@@ -509,8 +509,9 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
         scenarios = ()
     if scenarios:
         from hertz_head_drop.compare import own_fall
-        if engine != "mujoco":
-            raise CheckError(f"check_model: --scenario is MuJoCo only (it steps the whole model); use --engine mujoco")
+        if not backend.whole_model:
+            raise CheckError(f"check_model: --scenario steps the whole model, which --engine {engine} cannot here; "
+                             "use --engine mujoco with an MJCF model")
         falls = own_fall.scenario_stage(model_path, head.body_name, scenarios, subject_c, ck.surface, dt,
                                         patched=(patched if params is not None else None), params=apply,
                                         floor=floor, keyframe=keyframe, restitution=restitution,

@@ -44,13 +44,6 @@ DEPARTURE_METRICS = ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "hi
 PATCH_MASS_TOL = 0.02       # a static patch's law holds while m_eff stays within 2 % of the mass it was built for
 
 
-def _built_for_kg(model) -> float | None:
-    """The effective mass a patched file was built for (``hertz_head_drop_m_eff_kg``), if any."""
-    import mujoco
-    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, "hertz_head_drop_m_eff_kg")
-    return float(model.numeric_data[model.numeric_adr[i]]) if i >= 0 else None
-
-
 def analyse(st, k_N_per_m1p5: float) -> dict:
     """The head's first pulse in a fall (module docstring); ``st`` is ``engines.mujoco.fall.FallStates``."""
     F, x, dt, g = st.force_N, st.x_m, st.timestep_s, st.gravity_mps2
@@ -157,6 +150,7 @@ class FallResult:
     reference: dict
     setups: list[SetupResult]
     k_N_per_m1p5: float
+    traces: dict = field(default_factory=dict)    # setup -> (t from touchdown ms, a g), with keep_traces
 
     @property
     def success(self) -> bool:
@@ -177,7 +171,8 @@ class FallResult:
 
 def check_fall(model_path, body: str, scenario: str, subject: str = "11mo", surface: str = "aluminium",
                setups: dict | None = None, timestep_s: float = 1e-4, floor=None, keyframe: str | None = None,
-               restitution: float | None = None, package_roots=None, geoms=None, more_setups=None) -> FallResult:
+               restitution: float | None = None, package_roots=None, geoms=None, more_setups=None,
+               keep_traces: bool = False) -> FallResult:
     """Grade the head contact of ``model_path`` in one scenario.
 
     ``setups``: name -> ``(model_path, contact_factory)``; ``contact_factory(model)`` returns a
@@ -194,7 +189,11 @@ def check_fall(model_path, body: str, scenario: str, subject: str = "11mo", surf
     notes = notes + fall.notes
     ref_contact = HeadContact(model, body, k_N_per_m1p5=k, restitution=restitution, floor=floor, geoms=geoms,
                               quiet=True)
-    ref = analyse(fl.rollout(fall, ref_contact), k)
+    traces = {}
+    st_ref = fl.rollout(fall, ref_contact)
+    ref = analyse(st_ref, k)
+    if keep_traces:
+        traces["reference"] = accel_trace(st_ref)
     ref["contact"] = "reference: exact force law k x^1.5" + (f" with restitution {restitution:g}" if restitution
                                                              else "")
     results = []
@@ -206,8 +205,11 @@ def check_fall(model_path, body: str, scenario: str, subject: str = "11mo", surf
         contact = factory(m_) if factory is not None else None
         if contact is not None:
             notes.extend(f"{name}: {n}" for n in contact.notes)
-        met = analyse(fl.rollout(f_, contact), k)
-        built = _built_for_kg(m_)
+        st_ = fl.rollout(f_, contact)
+        met = analyse(st_, k)
+        if keep_traces:
+            traces[name] = accel_trace(st_, touchdown_s=ref.get("touchdown_s"))
+        built = fl.built_for_kg(m_)
         if built is not None and met.get("head_strike"):
             met["patch_built_for_m_eff_kg"] = built
             r_ = met["m_eff_touchdown_kg"] / built
@@ -221,24 +223,25 @@ def check_fall(model_path, body: str, scenario: str, subject: str = "11mo", surf
         results.append(SetupResult(name, met, dep, ok, failed))
     if not ref.get("head_strike"):
         notes.append(ref.get("note", "no head strike"))
-    return FallResult(fall.scenario.text, notes, ref, results, k)
+    return FallResult(fall.scenario.text, notes, ref, results, k, traces)
+
+
+def accel_trace(st, touchdown_s=None, before_ms: float = 2.0, after_ms: float = 30.0):
+    """(t from the head's touchdown ms, head acceleration along the floor normal g) around the pulse;
+    ``touchdown_s`` sets the time origin (default this run's own first head force)."""
+    on = np.flatnonzero(st.force_N > 0)
+    if touchdown_s is None:
+        touchdown_s = float(st.t_s[on[0]]) if len(on) else float(st.t_s[-1])
+    a = np.empty_like(st.head_vz_mps)
+    a[:-1] = np.diff(st.head_vz_mps) / st.timestep_s + st.gravity_mps2
+    a[-1] = a[-2] if len(a) > 1 else 0.0
+    t = (st.t_s - touchdown_s) * 1e3
+    w = (t >= -before_ms) & (t <= after_ms)
+    return t[w], a[w] / st.gravity_mps2
 
 
 # -- check_model's scenario stage -----------------------------------------------------------
 STRAIN_LIMIT = 0.20          # compression / radius beyond which Hertz's small-strain premise is stretched
-
-
-def _head_radius_m(model_path, body: str, geom_name: str) -> float:
-    """Radius of a head sphere geom by its label (NaN when it is not a sphere)."""
-    import mujoco
-    from hertz_head_drop.engines.mujoco.user_model import load_mujoco_spec
-    from pathlib import Path
-    _, m = load_mujoco_spec(Path(model_path))
-    from hertz_head_drop.engines.mujoco.head_contact import find_body, geom_label, head_geoms
-    for g in head_geoms(m, find_body(m, body)):
-        if geom_label(m, g) == geom_name and int(m.geom_type[g]) == int(mujoco.mjtGeom.mjGEOM_SPHERE):
-            return float(m.geom_size[g][0])
-    return math.nan
 
 
 def scenario_stage(model_path, body: str, scenarios, subject: str, surface: str, timestep_s: float,
@@ -271,7 +274,8 @@ def scenario_stage(model_path, body: str, scenarios, subject: str, surface: str,
         for su in [SetupResult("reference", r.reference)] + r.setups:
             top = max(su.metrics.get("impulse_share", {}).items(), key=lambda kv: kv[1], default=(None, 0))[0]
             if su.metrics.get("head_strike") and top is not None:
-                rad = _head_radius_m(model_path, body, top)
+                from hertz_head_drop.engines.mujoco.fall import head_radius_m
+                rad = head_radius_m(model_path, body, top, package_roots)
                 su.metrics["strain_pct_of_radius"] = su.metrics["max_compression_mm"] * 1e-3 / rad * 100
                 if su.metrics["max_compression_mm"] * 1e-3 > STRAIN_LIMIT * rad:
                     su.metrics.setdefault("notes", []).append(
@@ -356,20 +360,9 @@ def report_md(results: list[FallResult]) -> list[str]:
 def attached_bodies(model_path, head, package_roots=None) -> int:
     """How many bodies besides the head's subtree fall with the head (0: a free head on its own);
     a head selected as a geom counts the other collision geoms of its body as attached too."""
-    from pathlib import Path
-    from hertz_head_drop.engines.mujoco.head_contact import collides, find_body, subtree_bodies
-    from hertz_head_drop.engines.mujoco.user_model import load_mujoco_spec
-    _, m = load_mujoco_spec(Path(model_path), package_roots)
-    bid = find_body(m, head.body_name)
-    root = bid
-    while int(m.body_parentid[root]) != 0:
-        root = int(m.body_parentid[root])
-    n = len(subtree_bodies(m, root)) - len(subtree_bodies(m, bid))
-    if head.selector == "geom":
-        own = {int(r["id"]) for r in head.records}
-        n += sum(1 for g in range(m.ngeom) if int(m.geom_bodyid[g]) in subtree_bodies(m, bid)
-                 and g not in own and collides(m, g))
-    return n
+    from hertz_head_drop.engines.mujoco.fall import attached_count
+    own = [int(r["id"]) for r in head.records] if head.selector == "geom" else None
+    return attached_count(model_path, head.body_name, own, package_roots)
 
 
 def default_scenarios(model_path, head, heights_m, package_roots=None) -> tuple[str, ...]:

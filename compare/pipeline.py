@@ -25,7 +25,7 @@ from hertz_head_drop.calibration import paper_model
 from hertz_head_drop import engines as engine_registry
 from hertz_head_drop import io
 from hertz_head_drop.compare import aprica
-from hertz_head_drop.compare import engine_figures, engine_runs, html_report, population, report
+from hertz_head_drop.compare import engine_figures, engine_runs, html_report, population, report, sections
 from hertz_head_drop.compare.reproduce import reproduction_table, table_average_check
 from hertz_head_drop.scenes import registry
 
@@ -38,7 +38,8 @@ RUN_OUTPUTS = ("manifest.json", "report.md", "report.html", "summary.csv", "repr
                "engine_parameters.json", "engine_failures.csv", "inconsistencies_measured.csv", "targets_*.csv",
                "figures/aprica_history.png", "figures/age_properties.png", "figures/table11_soft_surfaces.png",
                "figures/infant_corridors.png", "figures/drops_2m.png", "figures/population_corridors.png",
-               "figures/engines_*.png", "figures/direction_corridors.png")
+               "figures/engines_*.png", "figures/direction_corridors.png") + tuple(
+    o for s_ in sections.sections() for o in s_.outputs)
 
 
 def _progress(enabled: bool, msg: str) -> None:
@@ -135,6 +136,15 @@ def _engine_job(name, quick, subjects, progress, diss=None):
                                   **(diss or {}))
 
 
+def _section_job(name, quick):
+    return sections.by_name(name).compute(quick)
+
+
+def _sections_run(engine_list) -> list:
+    """The report sections this run computes (each needs its engine in the run)."""
+    return [s for s in sections.sections() if s.available(engine_list)]
+
+
 def _targets_job(backend_name):
     return engine_registry.backend(backend_name).targets()
 
@@ -178,16 +188,18 @@ def _run(out: Path, quick: bool, engines, subjects, progress: bool, workers: int
     runs = [n for n in engine_list if n not in ("hertz", "hertz_eq1")]
     target_backends = [] if quick else [b.name for b in (engine_registry.backend(n) for n in engine_list
                                                          if n in engine_registry.REGISTRY) if b.offers("targets")]
-    jobs = _Jobs([(f"engine:{n}", _engine_job, (n, quick, subjects, progress) + ((diss,) if diss else ())) for n in runs]
+    secs = [] if diss else _sections_run(engine_list)   # (the sections are elastic-law studies)
+    jobs = _Jobs([(f"section:{s.name}", _section_job, (s.name, quick)) for s in secs]
+                 + [(f"engine:{n}", _engine_job, (n, quick, subjects, progress) + ((diss,) if diss else ())) for n in runs]
                  + [(f"targets:{b}", _targets_job, (b,)) for b in target_backends], workers, progress)
     try:
-        return _run_steps(out, quick, engine_list, subjects, runs, target_backends, jobs, progress, skipped, diss)
+        return _run_steps(out, quick, engine_list, subjects, runs, target_backends, jobs, progress, skipped, diss, secs)
     finally:
         jobs.close()
 
 
 def _run_steps(out: Path, quick: bool, engine_list, subjects, runs, target_backends, jobs: _Jobs,
-               progress: bool, skipped=(), diss=None) -> dict:
+               progress: bool, skipped=(), diss=None, secs=()) -> dict:
     prov = io.provenance()
     steps: list[dict] = []
     results: dict = {}
@@ -272,6 +284,15 @@ def _run_steps(out: Path, quick: bool, engine_list, subjects, runs, target_backe
     if len(eng_df):
         io.write_csv(out / "engine_rows.csv", eng_df)
 
+    sec_md, sec_glance = [], []
+    for sec in secs:   # each report section: computed on a worker, written here (so the manifest lists it)
+        res = record(f"section:{sec.name}", jobs.result(f"section:{sec.name}"))
+        if res is None:
+            continue
+        step(f"write:{sec.name}", lambda: sec.write(out, res))
+        if steps[-1]["status"] == "ok":
+            sec_md += sec.markdown(res)
+            sec_glance += sec.glance(res)
     inc = None
     if rep is not None and mb is not None:
         inc = step("inconsistencies", lambda: report.computed_inconsistencies(rep, mb))
@@ -281,7 +302,8 @@ def _run_steps(out: Path, quick: bool, engine_list, subjects, runs, target_backe
     def write_report():
         md = build_markdown(rep, mb, rng, results.get("checks"), inc, eng_df, eng_failures, eng_params, steps, quick,
                             results.get("targets_md", ""), skipped, results.get("aprica_restitution") or "",
-                            provenance=prov, pop=results.get("population"), dissipation=diss)
+                            provenance=prov, pop=results.get("population"), dissipation=diss,
+                            sections_md=sec_md, glance_md=sec_glance)
         md = _mark_missing_figures(md, out)
         io.write_text(out / "report.md", md)
         io.write_text(out / "report.html", html_report.markdown_to_html(md, out))
@@ -387,7 +409,8 @@ def strain_md() -> list[str]:
 
 
 def build_markdown(rep, mb, rng, checks, inc, eng_df, eng_failures, eng_params, steps, quick, targets_md="",
-                   skipped=(), aprica_md="", provenance=None, pop=None, dissipation=None) -> str:
+                   skipped=(), aprica_md="", provenance=None, pop=None, dissipation=None, sections_md=(),
+                   glance_md=()) -> str:
     md = report.md_table
     L = ["# hertz-head-drop report", ""]
     L += ["Generated by `python compare/run_all.py`" + (" --quick" if quick else "")
@@ -406,6 +429,7 @@ def build_markdown(rep, mb, rng, checks, inc, eng_df, eng_failures, eng_params, 
               ""]
     L += ["## At a glance", ""]
     L += [engine_runs.at_a_glance_md(rep, eng_df), ""]
+    L += list(glance_md)
     failed = [s for s in steps if s["status"] != "ok"]
     if failed:
         L += ["**Failed steps:** " + "; ".join(f"`{s['step']}`: {s.get('error', '')}" for s in failed), ""]
@@ -424,6 +448,7 @@ def build_markdown(rep, mb, rng, checks, inc, eng_df, eng_failures, eng_params, 
         L += ["## Engine calibration targets (measured)", "", targets_md, ""]
     if len(eng_df):
         L += ["## Engines vs Hertz and vs the infant data", "", engine_runs.engines_md(eng_df, eng_failures), ""]
+    L += list(sections_md)
     if rep is not None:
         L += ["## Gravity during contact", "",
               "The paper's Eq. 1 leaves gravity out of the contact phase; every engine has it. Both variants are "

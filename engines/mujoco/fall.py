@@ -410,3 +410,35 @@ def rollout(fall: Fall, contact=None, duration_s: float | None = None) -> FallSt
                       [geom_label(m, gg) for gg in geoms],
                       "native (the model's own contact)" if contact is None else f"HeadContact {contact.mode}",
                       float(m.body_mass[hid]), sub, float(m.body_subtreemass[root]))
+
+
+def built_for_kg(model) -> float | None:
+    """The effective mass a patched file was built for (``hertz_head_drop_m_eff_kg``), if any."""
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, "hertz_head_drop_m_eff_kg")
+    return float(model.numeric_data[model.numeric_adr[i]]) if i >= 0 else None
+
+
+def head_radius_m(model_path, body: str, geom_label_: str, package_roots=None) -> float:
+    """Radius of a head sphere geom by its label (NaN when it is not a sphere)."""
+    from hertz_head_drop.engines.mujoco.user_model import load_mujoco_spec
+    _, m = load_mujoco_spec(Path(model_path), package_roots)
+    for g in head_geoms(m, find_body(m, body)):
+        if geom_label(m, g) == geom_label_ and int(m.geom_type[g]) == int(mujoco.mjtGeom.mjGEOM_SPHERE):
+            return float(m.geom_size[g][0])
+    return math.nan
+
+
+def attached_count(model_path, body: str, own_geoms=None, package_roots=None) -> int:
+    """How many bodies besides the head's subtree fall with the head (0: a free head on its own);
+    with ``own_geoms`` (a head selected as geoms), the body's other collision geoms count too."""
+    from hertz_head_drop.engines.mujoco.head_contact import collides, subtree_bodies
+    from hertz_head_drop.engines.mujoco.user_model import load_mujoco_spec
+    _, m = load_mujoco_spec(Path(model_path), package_roots)
+    bid = find_body(m, body)
+    root = _root_of(m, bid)
+    n = len(subtree_bodies(m, root)) - len(subtree_bodies(m, bid))
+    if own_geoms is not None:
+        sub = set(subtree_bodies(m, bid))
+        n += sum(1 for g in range(m.ngeom) if int(m.geom_bodyid[g]) in sub and g not in set(own_geoms)
+                 and collides(m, g))
+    return n
