@@ -92,11 +92,13 @@ def test_applied_head_contact_on_a_welded_torso_follows_the_whole_mass():
     assert got["max_compression_mm"] == pytest.approx(ref["max_compression_mm"], rel=5e-4)
 
 
-def test_damped_head_contact_rebounds_with_the_asked_restitution():
-    """restitution 0.75: alpha solved per impact; the achieved e against the test's own ODE."""
-    model, hc, st = _drop(_sphere_xml(1e-5), 0.3, restitution=0.75)
+@pytest.mark.parametrize("h", [0.15, 0.3, 2.0])
+def test_damped_head_contact_rebounds_with_the_asked_restitution(h):
+    """restitution 0.75 at every height: alpha solved per impact (the damped MuJoCo fit missed by 3.2 %
+    over 0.15-2 m); the achieved e against the test's own ODE."""
+    model, hc, st = _drop(_sphere_xml(1e-5), h, restitution=0.75)
     v0 = hc.impact_speed_mps
-    assert v0 == pytest.approx(math.sqrt(2 * G * 0.3), rel=2e-3)
+    assert v0 == pytest.approx(math.sqrt(2 * G * h), rel=2e-3)
     assert _ode(M, K, v0, hc.alpha_s_per_m)["e"] == pytest.approx(0.75, abs=1e-6)   # the alpha is the exact one
     got = own_fall.analyse(st, K)
     j1 = int(np.flatnonzero(st.force_N > 0)[-1]) + 1
@@ -104,9 +106,30 @@ def test_damped_head_contact_rebounds_with_the_asked_restitution():
     assert e_sim == pytest.approx(0.75, abs=0.004)
     ref = _ode(M, K, v0, hc.alpha_s_per_m)
     assert got["peak_accel_g"] == pytest.approx(ref["peak_accel_g"], rel=1e-3)
+    assert got["pulse_width_ms"] == pytest.approx(ref["pulse_width_ms"], abs=0.011)
     # and a constant alpha is kept as given (no per-impact solve)
-    _, hc2, _ = _drop(_sphere_xml(1e-5), 0.3, restitution=0.75, alpha_s_per_m=0.1)
+    _, hc2, _ = _drop(_sphere_xml(1e-5), h, restitution=0.75, alpha_s_per_m=0.1)
     assert hc2.alpha_s_per_m == 0.1
+
+
+def test_damped_reference_in_a_whole_model_rebounds_with_e_of_the_whole_mass():
+    """check_fall with restitution: the in-model reference (a torso welded above the head) keeps the
+    Hunt-Crossley law for the mass the contact sees; against the test's ODE of head + torso."""
+    import tempfile
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "welded.xml"
+        p.write_text(_sphere_xml(1e-5, torso_kg=4.0))
+        r = own_fall.check_fall(p, "head", "drop:underside:0.3", "11mo", timestep_s=1e-5, restitution=0.6,
+                                keep_traces=True)
+    ref = r.reference
+    assert ref["m_eff_touchdown_kg"] == pytest.approx(M + 4.0, rel=1e-6)
+    from hertz_head_drop.engines.hertz.dissipative import exact_alpha
+    v0 = math.sqrt(2 * G * 0.3)
+    ode = _ode(M + 4.0, K, v0, exact_alpha(M + 4.0, K, v0, 0.6, G))
+    assert ode["e"] == pytest.approx(0.6, abs=1e-6)
+    assert ref["peak_accel_g"] == pytest.approx(ode["peak_accel_g"], rel=1e-3)
+    assert ref["max_compression_mm"] == pytest.approx(ode["max_compression_mm"], rel=1e-3)
+    assert "restitution 0.6" in ref["contact"]
 
 
 def test_head_contact_keeps_every_other_contact_and_drops_only_head_floor():
