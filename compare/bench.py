@@ -63,7 +63,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TARGETS = {"run_all_full_s": 12.0, "run_all_quick_s": 15.0, "per_drop_ratio_mujoco": 1.15,
            "per_drop_ratio_pybullet": 1.3, "per_drop_ratio_opensim": 1.15, "test_suite_s": 180.0,
            "hertz_fast_per_case_us": 50.0, "sweep_hertz_1e6_s": 10.0, "sweep_hertz_1e6_peak_mib": 1024.0,
-           "sweep_mujoco_cost_ratio": 2.0}
+           "sweep_mujoco_cost_ratio": 2.0, "head_contact_step_ratio": 2.0}
 PER_DROP_SCENES = ("aprica_steel_base", "neonate_aluminium_30cm", "P14M_aluminium_200cm")
 EULER_DT_S = 1e-6
 
@@ -314,6 +314,27 @@ def bench_dask(n: int = 200_000) -> list[dict]:
              "dask_includes_cluster_start": True, "csv_identical": same}]
 
 
+def bench_head_contact(repeats: int = 5, full_section: bool = True) -> list[dict]:
+    """HeadContact's cost per step on MIMo against a bare mj_step (issue 23 target <= 2x), and the
+    report section "Whole-body falls" (issue 26: --quick one fall, full three)."""
+    if not engine_registry.backend("mujoco").available():
+        return [{"error": "MuJoCo is not installed"}]
+    from hertz_head_drop.compare.sections import whole_body_falls
+    from hertz_head_drop.engines.mujoco.bench import head_contact_cost
+    rows = []
+    for scenario in ("drop:lead:0.3", "topple:back:10"):
+        r = head_contact_cost(scenario, repeats)
+        r["target_ratio"] = TARGETS["head_contact_step_ratio"]
+        r["within_target"] = bool(r["ratio"] <= r["target_ratio"])
+        rows.append(r)
+    for quick in ((True, False) if full_section else (True,)):
+        t0 = time.perf_counter()
+        whole_body_falls.compute(quick)
+        rows.append({"model": "MIMo", "scenario": "report section whole_body_falls" + (" --quick" if quick else ""),
+                     "section_wall_s": round(time.perf_counter() - t0, 2)})
+    return rows
+
+
 def bench_tests() -> list[dict]:
     t0 = time.perf_counter()
     r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"], capture_output=True, text=True,
@@ -433,7 +454,8 @@ def main(argv=None) -> int:
             ("hertz_fast", lambda: bench_hertz_fast(2000 if a.smoke else 100_000, 3 if a.smoke else 20)),
             ("sweep_hertz_large", lambda: bench_sweep_hertz_large(5000 if a.smoke else 1_000_000)),
             ("sweep_mujoco", lambda: bench_sweep_mujoco(20 if a.smoke else 1000)),
-            ("dask", lambda: bench_dask(5000 if a.smoke else 200_000))]
+            ("dask", lambda: bench_dask(5000 if a.smoke else 200_000)),
+            ("head_contact", lambda: bench_head_contact(1 if a.smoke else 5, full_section=not a.smoke))]
     if not a.skip_run_all:
         plan.insert(0, ("run_all", lambda: bench_run_all(quick_only=a.smoke)))
     if a.with_tests:

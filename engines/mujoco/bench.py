@@ -36,3 +36,32 @@ def calibration_cost(scene, heights_m) -> dict:
     cal = calibrate(scene, heights_m=heights_m)
     return {"mode": cal.mode, "evaluations": int(cal.rollouts), "unit": "rollouts",
             "wall_s": round(time.perf_counter() - t0, 3), "worst_err_pct": round(worst_err_pct(cal.achieved), 3)}
+
+
+def head_contact_cost(scenario: str = "drop:lead:0.3", repeats: int = 5) -> dict:
+    """Wall time per step of ``HeadContact.step`` (applied law) against a bare ``mj_step`` on MIMo,
+    over the same fall from the same state (interleaved repeats, medians)."""
+    from hertz_head_drop.engines import example_model
+    from hertz_head_drop.engines.mujoco import fall as fl
+    from hertz_head_drop.engines.mujoco.head_contact import HeadContact
+    path = example_model("mimo")
+    bare_m, _ = fl.load(path, "head", 1e-4)
+    hc_m, _ = fl.load(path, "head", 1e-4)
+    f0 = fl.prepare(bare_m, "head", scenario)
+    hc = HeadContact(hc_m, "head", "11mo", quiet=True)
+    n = int(0.03 / 1e-4)      # 30 ms: the approach and the whole head pulse
+
+    def run(model, step):
+        d = mujoco.MjData(model)
+        d.qpos[:], d.qvel[:] = f0.qpos, f0.qvel
+        t0 = time.perf_counter()
+        for _ in range(n):
+            step(d)
+        return time.perf_counter() - t0
+    tb, th = [], []
+    for _ in range(repeats):
+        tb.append(run(bare_m, lambda d: mujoco.mj_step(bare_m, d)))
+        th.append(run(hc_m, hc.step))
+    b, h = float(np.median(tb)) / n, float(np.median(th)) / n
+    return {"model": "MIMo (nv 53)", "scenario": scenario, "steps": n, "bare_mj_step_us": round(b * 1e6, 2),
+            "head_contact_step_us": round(h * 1e6, 2), "ratio": round(h / b, 3)}
