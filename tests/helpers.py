@@ -20,3 +20,24 @@ def require(module: str):
                         f"does not import: {e}", pytrace=False)
     return pytest.importorskip(module, reason=f"{module} not installed (set HHD_REQUIRE_ENGINES to fail instead)")
 
+
+
+def hunt_crossley_ode(m: float, k: float, v0: float, alpha: float = 0.0, g: float = 9.81) -> dict:
+    """The tests' own ODE of a mass on a Hunt-Crossley contact, m x'' = m g - k x^1.5 (1 + alpha xdot)
+    (scipy, rtol 1e-12), from touchdown at v0 to lift-off: peak F/m (g), pulse (ms), compression
+    (mm), peak force (N), restitution."""
+    import numpy as np
+    from scipy.integrate import solve_ivp
+
+    def f(t, y):
+        x, v = y
+        return [v, g - max(k * max(x, 0.0) ** 1.5 * (1 + alpha * v), 0.0) / m]
+
+    def out(t, y):
+        return y[0] if t > 0 else 1.0
+    out.terminal, out.direction = True, -1
+    s = solve_ivp(f, (0, 1), [0.0, v0], events=out, rtol=1e-12, atol=1e-14, max_step=2e-6)
+    x, v = s.y
+    F = np.maximum(k * np.clip(x, 0, None) ** 1.5 * (1 + alpha * v), 0)
+    return {"peak_accel_g": F.max() / m / g, "pulse_width_ms": s.t_events[0][0] * 1e3,
+            "max_compression_mm": x.max() * 1e3, "peak_force_N": float(F.max()), "e": -s.y_events[0][0][1] / v0}

@@ -16,9 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
-
-from tests.helpers import require
+from tests.helpers import hunt_crossley_ode, require
 
 mujoco = require("mujoco")
 
@@ -46,19 +44,7 @@ def _sphere_xml(dt: float, torso_kg: float | None = None, joint: str = "weld") -
 
 
 def _ode(m: float, k: float, v0: float, alpha: float = 0.0) -> dict:
-    """The test's own Hunt-Crossley ODE: peak F/m (g), pulse (ms), compression (mm), restitution."""
-    def f(t, y):
-        x, v = y
-        return [v, G - max(k * max(x, 0.0) ** 1.5 * (1 + alpha * v), 0.0) / m]
-
-    def out(t, y):
-        return y[0] if t > 0 else 1.0
-    out.terminal, out.direction = True, -1
-    s = solve_ivp(f, (0, 1), [0.0, v0], events=out, rtol=1e-12, atol=1e-14, max_step=2e-6)
-    x, v = s.y
-    F_ = np.maximum(K * np.clip(x, 0, None) ** 1.5 * (1 + alpha * v), 0)
-    return {"peak_accel_g": F_.max() / m / G, "pulse_width_ms": s.t_events[0][0] * 1e3,
-            "max_compression_mm": x.max() * 1e3, "e": -s.y_events[0][0][1] / v0}
+    return hunt_crossley_ode(m, k, v0, alpha, G)
 
 
 def _drop(xml: str, h: float, **kw):

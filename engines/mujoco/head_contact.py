@@ -184,13 +184,11 @@ def switch_off_head_floor(model, geoms: Sequence[int], floor: int) -> list[str]:
 
 
 def law_stiffness(subject: str, surface: str) -> float:
-    """k (N/m^1.5) of an age group's calibrated law on a surface (``scenes.registry.drop``)."""
-    from hertz_head_drop.scenes import registry
-    from hertz_head_drop.scenes.scene import SceneError
+    """k (N/m^1.5) of an age group's law on a surface (:func:`engines.law.law_stiffness`)."""
+    from hertz_head_drop.engines.law import law_stiffness as k_of
     try:
-        return float(registry.drop(registry.canonical_subject(subject), registry.surface(surface).name,
-                                   0.3).stiffness_N_per_m1p5)
-    except SceneError as e:
+        return k_of(subject, surface)
+    except ValueError as e:
         raise HeadContactError(str(e)) from None
 
 

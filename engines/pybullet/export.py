@@ -193,6 +193,11 @@ def _status_text(meta: dict[str, Any]) -> str:
         ts = meta["meets_target_speed_law"]
         out += (f" Speed law K = c v0^p (contact_stiffness_for_speed): {'meets' if ts['met'] else 'does NOT meet'} "
                 f"it (worst {ts['worst_err_pct']:.2f} %); achieved {achieved_line(meta['achieved_speed_law'])}.")
+    if not t["met"]:   # the option that holds: the per-step schedule, in the user's own loop
+        out += (" What holds in any model and fall: the per-step stiffness schedule, "
+                "hertz_head_drop.engines.pybullet.head_contact.PyBulletHeadContact(p, body, link, plane, "
+                "subject=...) with hc.step() in place of p.stepSimulation() (F = k x^1.5 per step, no mass in "
+                "the formula).")
     return out
 
 
