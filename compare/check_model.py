@@ -65,6 +65,8 @@ TILT_LIMIT_DEG = 10.0      # a head turning more than this during its graded imp
 ECCENTRIC_LIMIT = 0.9      # strike effective mass / head mass below this: the off-centre strike is flagged
                            # (a 10 % mass deficit moves the Hertz peak acceleration by ~4 %, a ~ (k/m)^0.4)
 STRIKE_FORCE_FRAC = 1e-3   # a contact force above this fraction of the peak counts as a strike
+REST_G = 2.0               # a later force below this (head mass x g) is the head resting, not a second strike
+ROTATED_DEG = 1.0          # a head turned less than this during its first pulse has not rotated
 
 
 def _tolerances(tol_pct: float, hic_tol_pct: float) -> dict[str, float]:
@@ -132,8 +134,21 @@ def first_impact(tr) -> tuple:
     if not (x[j1:] <= 0).any():
         x[j1] = -1e-12
         n = j1 + 1
-        how = ("; the head's centre had not risen back to its touchdown height when that force ended (it rotated), "
-               "so the first impact ends with its force and its compression is partly rotation")
+        turned = float(tr.info.get("impact_tilt_deg", math.nan))
+        why = ("it rotated" if turned > ROTATED_DEG else
+               f"it turned {turned:.1f} deg, so not by rotation: the body behind it held it down"
+               if math.isfinite(turned) else "it had not rebounded")
+        how = (f"; the head's centre had not risen back to its touchdown height when that force ended ({why}), "
+               "so the first impact ends with its force"
+               + (" and its compression is partly rotation" if turned > ROTATED_DEG else ""))
+    if pk2_g < REST_G:   # the head lying on the floor under its weight (about 1 g), not a strike
+        info = dict(tr.info, rest_after_ms=float(t[k2]) * 1e3, rest_g=pk2_g, first_impact_end_ms=float(t[j1]) * 1e3)
+        cut = Trajectory(t_s=t[:n], x_m=x[:n], v_mps=tr.v_mps[:n], a_mps2=tr.a_mps2[:n], force_N=F[:n],
+                         mass_kg=tr.mass_kg, engine=tr.engine, scene=tr.scene, contact_gravity=tr.contact_gravity,
+                         info=info)
+        return cut, (f"the head came to rest on the surface from {t[k2] * 1e3:.1f} ms (at most {pk2_g:.3g} g, below "
+                     f"{REST_G:g} g: not a second strike); the first impact (force pulse to {t[j1] * 1e3:.1f} ms) is "
+                     f"graded{how}")
     info = dict(tr.info, second_strike_ms=float(t[k2]) * 1e3, second_strike_peak_g=pk2_g,
                 first_impact_end_ms=float(t[j1]) * 1e3)
     if "tilt_deg" in info:
@@ -272,8 +287,9 @@ class Checker:
         if tilt > TILT_LIMIT_DEG:
             notes.append(f"{stage} {h:g} m: the head turned {tilt:.1f} deg during the graded impact (limit "
                          f"{TILT_LIMIT_DEG:g} deg): the contact point moved and the compression (its centre's drop) "
-                         "is partly rotation; the impact is not a centred Hertz strike (choose an --impact-site under "
-                         "the centre of mass)")
+                         "is partly rotation; the impact is not a centred Hertz strike "
+                         + ("(the pose is the tool's head-leading one: --scenario grades a fall of your own)"
+                            if stage == "whole_model" else "(choose an --impact-site under the centre of mass)"))
         fit = force_law_fit(tr, sc.effective_modulus_Pa)
         fit.update(height_m=h, stage=stage, max_tilt_deg=tilt, tilt_over_limit=tilt > TILT_LIMIT_DEG,
                    second_strike_ms=tr.info.get("second_strike_ms", math.nan),
@@ -322,7 +338,9 @@ class Checker:
             if abs(wm.head_body_mass_kg - wm.head_mass_kg) > 1e-9 * wm.head_mass_kg:
                 cands[f"head body {wm.head_body!r}"] = wm.head_body_mass_kg
             gov = (min(cands, key=lambda c: abs(math.log(me / cands[c]))) if (math.isfinite(me) and me > 0) else "")
-            pk_eff = (peaks_gravity(me, k, v0, sc.gravity_mps2) if gov else None)
+            if eff["other_geom_contact"]:   # other parts carried load during the pulse: no one mass governs
+                gov = ""
+            pk_eff = (peaks_gravity(me, k, v0, sc.gravity_mps2) if (math.isfinite(me) and me > 0) else None)
             a_eff = float(pk_eff.peak_accel_mps2) / G_MPS2 if pk_eff is not None else math.nan
             per.append({"height_m": h, "v0_mps": v0, **{q: m[q] for q in REPORTED}, **eff,
                         "force_law_ratio_at_peak": law_ratio, "reference_peak_accel_g": mr["peak_accel_g"],
@@ -681,8 +699,10 @@ def whole_model_md(w: dict, rec: dict) -> list[str]:
              "delta_v_com_mps", "momentum_mass_kg", "mass_at_peak_force_kg", "head_separated", "pulse_end_ms"]
     L += [md_table(per[cols2]), ""]
     for r in w["per_height"]:
-        gov = r["governing_mass"] or "undetermined (no velocity change)"
-        L.append(f"- {r['height_m']:g} m: m_eff = {_fmt(r['m_eff_kg'])} kg, so **the {gov} mass governs** "
+        gov = (f"the {r['governing_mass']} mass governs" if r["governing_mass"] else
+               "no single mass governs: other parts touched the plane during the head's pulse"
+               if r.get("other_geom_contact") else "the governing mass is undetermined (no velocity change)")
+        L.append(f"- {r['height_m']:g} m: m_eff = {_fmt(r['m_eff_kg'])} kg, so **{gov}** "
                  f"({_fmt(r['governing_mass_kg'])} kg)"
                  + ("; another geom touched the plane during the head's contact: " + ", ".join(r["other_geoms"])
                     + " (the head did not lead alone)" if r["other_geom_contact"] else

@@ -155,7 +155,10 @@ def test_a_head_that_turned_more_than_10_deg_is_noted(key):
     assert fits[0]["tilt_over_limit"] is True
     assert notes == [f"whole_model 0.3 m: the head turned {turned:.1f} deg during the graded impact (limit 10 deg): "
                      "the contact point moved and the compression (its centre's drop) is partly rotation; the "
-                     "impact is not a centred Hertz strike (choose an --impact-site under the centre of mass)"]
+                     "impact is not a centred Hertz strike (the pose is the tool's head-leading one: --scenario "
+                     "grades a fall of your own)"]   # (issue 23: no --impact-site advice for the tool's own pose)
+    iso = _grade(_engine_like(info=info))[2]
+    assert iso[0].endswith("(choose an --impact-site under the centre of mass)")
     ok = _grade(_engine_like(info={"max_tilt_deg": 10.0}))
     assert ok[2] == [] and ok[1][0]["tilt_over_limit"] is False and ok[1][0]["max_tilt_deg"] == 10.0
 
@@ -217,3 +220,34 @@ def test_the_corridor_is_inclusive_at_both_ends(monkeypatch):
                                                     rows.at["peak_accel_g", "corridor_high"])
         assert rows.at["peak_accel_g", "inside_corridor"] is True
         assert rows.at["peak_accel_g", "corridor_source"] == "test (Table X)"
+
+
+def test_a_head_resting_after_its_impact_is_not_a_second_strike():
+    """Issue 23: the head lying on the floor at about 1 g after its pulse was called a second strike."""
+    tr = _engine_like(tail_ms=6.0)
+    t = tr.t_s
+    tau = float(peaks_gravity(MASS, _scene().stiffness_N_per_m1p5, _scene().v0_mps, 9.81).pulse_width_s)
+    rest = t > tau + 3e-3
+    F = tr.force_N + np.where(rest, 1.0 * MASS * 9.81, 0.0)        # its own weight: 1 g
+    tr2 = Trajectory(t, tr.x_m, tr.v_mps, F / MASS, F, MASS, "synthetic", tr.scene, True, info=dict(tr.info))
+    rows, fits, notes, *_ = _grade(tr2)
+    assert len(notes) == 1 and "came to rest" in notes[0] and "second strike" not in notes[0].split("(")[0]
+    assert math.isnan(fits[0]["second_strike_ms"])
+    clean = _grade(_engine_like(tail_ms=6.0))[0]
+    pd.testing.assert_series_equal(rows.model, clean.model)          # the first impact alone is graded
+
+
+def test_a_head_held_down_without_turning_is_not_said_to_have_rotated():
+    """Issue 23: "(it rotated)" was printed at 0 deg of tilt (a body behind the head held it down)."""
+    tr = _engine_like(tail_ms=6.0)
+    t = tr.t_s
+    tau = float(peaks_gravity(MASS, _scene().stiffness_N_per_m1p5, _scene().v0_mps, 9.81).pulse_width_s)
+    rest = t > tau + 3e-3
+    F = tr.force_N + np.where(rest, MASS * 9.81, 0.0)
+    x = np.where(t > tau * 0.9, np.maximum(tr.x_m, 1e-4), tr.x_m)     # never back above the touchdown height
+    for tilt, says in ((0.0, "so not by rotation"), (5.0, "it rotated")):
+        info = dict(tr.info, tilt_deg=np.full(len(t), tilt))
+        tr2 = Trajectory(t, x, tr.v_mps, F / MASS, F, MASS, "synthetic", tr.scene, True, info=info)
+        note = cm.first_impact(tr2)[1]
+        assert says in note, note
+        assert ("partly rotation" in note) == (tilt > cm.ROTATED_DEG)
