@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "golden"
 PROV_LINE = re.compile(r"generated \S+ by (`|<code>).*?(`|</code>);")
 PROVENANCE_KEYS = ("date_utc", "command", "commit", "git_commit")
-COMMIT = re.compile(r"\b[0-9a-f]{40}\b")
+COMMIT = re.compile(r"\b[0-9a-f]{40}\b(\+dirty)?")   # "+dirty": a working tree with changes
 
 
 def _humanoid() -> str:
@@ -107,10 +107,23 @@ def _mask_csv(text: str) -> str:
     return buf.getvalue()
 
 
+def _mask_paths(text: str, scratch: Path) -> str:
+    """The scratch directory, the installed pybullet_data, the environment's prefix and the
+    checkout masked: the outputs name input files by absolute path (the fixtures, the humanoid
+    model), and the digests must not depend on where the checkout and the venv live."""
+    text = text.replace(str(scratch), "<out>")
+    try:
+        import pybullet_data
+        text = text.replace(str(Path(pybullet_data.getDataPath())), "<pybullet_data>")
+    except ImportError:
+        pass
+    return text.replace(sys.prefix, "<prefix>").replace(str(ROOT), "<checkout>")
+
+
 def normalised(path: Path, scratch: Path) -> bytes:
     """The file's bytes with timings, provenance and the scratch directory's path masked."""
     if path.suffix in (".json", ".md", ".html", ".csv", ".xml", ".urdf", ".txt"):
-        text = COMMIT.sub("<commit>", path.read_text().replace(str(scratch), "<out>"))
+        text = COMMIT.sub("<commit>", _mask_paths(path.read_text(), scratch))
         text = PROV_LINE.sub("generated <date> by <command>;", text)
         if path.suffix == ".json":
             return json.dumps(_mask_json(json.loads(text)), sort_keys=False).encode()
