@@ -1,14 +1,14 @@
 """Every bad input the suite is known to refuse, and the error it gives.
 
-    python compare/bad_inputs.py              # print the table (Markdown)
-    python compare/bad_inputs.py --write-readme
+    hertz-head-drop bad-inputs                # print the table (Markdown); = python compare/bad_inputs.py
 
 Each case is run for real: an API call that must raise the named exception, or a
-command-line tool (called in-process) that must exit with the named code. The README's
-table is this module's output; tests/test_bad_inputs.py holds the expected message of
-every case, written by hand, and checks both the messages the code gives and the README
-table against it (so a wrong message is not simply written back into the README), and that
-each command writes exactly one line to stderr.
+command-line tool (called in-process) that must exit with the named code. The table in
+docs/commands.md is this module's output, written there by the developer tool
+``python tools/docs_tables.py bad-inputs`` (nothing shipped writes a documentation file);
+tests/test_bad_inputs.py holds the expected message of every case, written by hand, and checks
+both the messages the code gives and the documented table against it (so a wrong message is
+not simply written back into the docs), and that each command writes exactly one line to stderr.
 """
 from __future__ import annotations
 
@@ -20,14 +20,10 @@ import re
 import sys
 import tempfile
 from pathlib import Path
+from importlib import import_module
 from typing import Callable
 
-if __package__ in (None, ""):
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-ROOT = Path(__file__).resolve().parents[1]
-README = ROOT / "README.md"
-START, END = "<!-- bad-inputs:start -->", "<!-- bad-inputs:end -->"
+START, END = "<!-- bad-inputs:start -->", "<!-- bad-inputs:end -->"   # the table's markers in docs/commands.md
 
 
 @dataclasses.dataclass(frozen=True)
@@ -177,7 +173,7 @@ CASES: list[Case] = [
     Case("scene", "friction cone MuJoCo does not have", "EngineSettings(cone='round') on mujoco", "SceneError",
          "valid: elliptic", lambda t: _mujoco(_scene().with_settings(cone="round"))),
     Case("scene", "negative mass to the Hertz solution", "hertz.peaks(m=-1, k, v0)", "ValueError", "mass_kg",
-         lambda t: __import__("engines.hertz").hertz.peaks(-1.0, 1e5, 2.0)),
+         lambda t: import_module("hertz_head_drop.engines.hertz").peaks(-1.0, 1e5, 2.0)),
     # --- names ----------------------------------------------------------------------------------
     Case("names", "unknown subject", "registry.subject('7mo')", "SceneError", "valid subjects: aprica, neonate",
          lambda t: _registry().subject("7mo")),
@@ -186,7 +182,7 @@ CASES: list[Case] = [
     Case("names", "unknown scenario", "registry.scenario('nope')", "SceneError", "unknown scenario 'nope'",
          lambda t: _registry().scenario("nope")),
     Case("names", "unknown engine", "engines.get_engine('bullet')", "ValueError", "available: hertz",
-         lambda t: __import__("engines").get_engine("bullet")),
+         lambda t: import_module("hertz_head_drop.engines").get_engine("bullet")),
     Case("names", "unknown engine on the command line", "run_all.py --engines hertz,mujocco", "exit 2", "unknown engine 'mujocco'",
          lambda t: _cli("hertz_head_drop.compare.run_all", ["--engines", "hertz,mujocco", "--out", str(t / "r")])),
     Case("names", "unknown subject on the command line", "drop.py --subject 7mo", "exit 2", "unknown subject '7mo'",
@@ -268,7 +264,7 @@ CASES: list[Case] = [
     Case("output", "output directory not writable (check_model)", "check_model.py --out /proc/nope", "exit 2", "not writable",
          lambda t: _cli("hertz_head_drop.compare.check_model", [_humanoid("mjcf"), "--geom", "head", "--subject", "9mo", "--out", "/proc/nope"])),
     Case("output", "empty sweep", "sweep.population(0)", "ValueError", "n >= 1",
-         lambda t: __import__("compare.sweep").sweep.population(0)),
+         lambda t: import_module("hertz_head_drop.compare.sweep").population(0)),
 ]
 
 
@@ -305,28 +301,19 @@ def table() -> str:
     return "\n".join(lines)
 
 
-def readme_block(readme_text: str) -> str:
-    if START not in readme_text or END not in readme_text:
-        raise ValueError(f"README.md has no {START} ... {END} block")
-    return readme_text.split(START, 1)[1].split(END, 1)[0].strip()
+def doc_block(text: str) -> str:
+    """The table between the bad-inputs markers of a documentation file's text."""
+    if START not in text or END not in text:
+        raise ValueError(f"no {START} ... {END} block")
+    return text.split(START, 1)[1].split(END, 1)[0].strip()
 
 
 def main(argv=None) -> int:
     import argparse
     ap = argparse.ArgumentParser(prog="bad_inputs.py", description=__doc__, allow_abbrev=False,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--write-readme", action="store_true",
-                    help="write the table into README.md between its bad-inputs markers instead of printing it")
-    a = ap.parse_args(argv)
-    t = table()
-    if a.write_readme:
-        from hertz_head_drop import io
-        text = README.read_text()
-        head, rest = text.split(START, 1)
-        io.write_text(README, head + START + "\n" + t + "\n" + END + rest.split(END, 1)[1])
-        print(f"wrote the table ({len(CASES)} cases) into {README}")
-    else:
-        print(t)
+    ap.parse_args(argv)
+    print(table())
     return 0
 
 

@@ -30,8 +30,8 @@ Writes ``bench.json`` (every number, with the machine and package versions) and
   workers against 2 worker processes (when the optional extra is installed);
 - ``run_all``: also ``--workers 1`` against the default 2, and the peak memory of each run.
 
-``--update-readme`` rewrites the table of the README's Performance section from the
-numbers of this run (between the ``bench:start`` / ``bench:end`` markers).
+``python tools/docs_tables.py bench`` (a developer tool) writes the table of this run's
+``bench.json`` into docs/results.md (between the ``bench:start`` / ``bench:end`` markers).
 
 Timings are medians on a possibly noisy machine: they are reported, never asserted.
 """
@@ -47,9 +47,6 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-
-if __package__ in (None, ""):
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
@@ -337,7 +334,7 @@ def _get(doc, section, pred=lambda r: True):
 
 
 def readme_table(doc: dict) -> str:
-    """The README Performance table, from one benchmark record (missing sections say so)."""
+    """The Performance table of docs/results.md, from one benchmark record (missing sections say so)."""
     def fmt(v, spec):
         return "not measured" if v is None else format(v, spec)
     L = ["| what | measured | target |", "|---|---|---|"]
@@ -398,23 +395,12 @@ def readme_table(doc: dict) -> str:
     return "\n".join(L)
 
 
-def update_readme(path: Path, table: str) -> None:
-    text = path.read_text()
-    start, end = "<!-- bench:start -->", "<!-- bench:end -->"
-    if start not in text or end not in text:
-        raise ValueError(f"bench: {path} has no {start} ... {end} markers around the Performance table")
-    head, rest = text.split(start, 1)
-    _, tail = rest.split(end, 1)
-    io.write_text(path, head + start + "\n" + table + "\n" + end + tail)
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="Benchmark the suite on this machine (writes bench.json, bench.md).")
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "bench")
     ap.add_argument("--smoke", action="store_true", help="tiny sizes, quick run_all only: checks the benchmark runs")
     ap.add_argument("--skip-run-all", action="store_true")
     ap.add_argument("--with-tests", action="store_true", help="also time the test suite (pytest -q)")
-    ap.add_argument("--update-readme", action="store_true", help="rewrite the README Performance table from this run")
     io.add_verbose_flag(ap)
     a = ap.parse_args(argv)
     io.set_verbose(a.verbose)
@@ -452,11 +438,9 @@ def main(argv=None) -> int:
     for name, rows in sections.items():
         md += [f"## {name}", "", md_table(pd.DataFrame(rows), ".4g"), ""]
     table = readme_table(doc)
-    md += ["## README table", "", table, ""]
+    md += ["## Performance table (docs/results.md)", "", table, ""]
     io.write_json(a.out / "bench.json", doc)
     io.write_text(a.out / "bench.md", "\n".join(md) + "\n")
-    if a.update_readme and not a.smoke:
-        update_readme(ROOT / "README.md", table)
     print("\n".join(md))
     print(f"bench: {doc['bench_wall_s']} s; wrote {a.out / 'bench.json'}", file=sys.stderr)
     return 1 if failed else 0

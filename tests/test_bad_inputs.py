@@ -1,9 +1,9 @@
-"""Every bad input in compare/bad_inputs.py gives the error written down here, and the README
-table shows exactly these expectations.
+"""Every bad input in compare/bad_inputs.py gives the error written down here, and the table in
+docs/commands.md shows exactly these expectations.
 
 The expected messages are written in this file (reviewed by hand: each names the bad value and
 the fix), not taken from the code: a wrong message fails here even after
-``python compare/bad_inputs.py --write-readme`` copies it into the README. Command-line cases
+``python tools/docs_tables.py bad-inputs`` copies it into docs/commands.md. Command-line cases
 must write exactly one line to stderr (checked on the unfiltered stderr, and for a few
 commands in a separate process, where C-level output would show too)."""
 import subprocess
@@ -15,8 +15,9 @@ import pytest
 from hertz_head_drop.compare import bad_inputs
 
 ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "commands.md"
 
-EXPECTED = {  # what: (error, message as the README shows it; <tmp> is the temporary directory)
+EXPECTED = {  # what: (error, message as docs/commands.md shows it; <tmp> is the temporary directory)
     'negative head mass':
         ('SceneError', "Head('h').mass_kg = -0.5 is out of range; it must be finite and > 0"),
     'head mass not a number':
@@ -150,12 +151,12 @@ def test_bad_input_gives_the_expected_error(case, tmp_path):
 
 def _readme_rows():
     rows = [[c.strip() for c in ln.strip().strip("|").split(" | ")]
-            for ln in bad_inputs.readme_block(bad_inputs.README.read_text()).splitlines()[2:]]
+            for ln in bad_inputs.doc_block(DOC.read_text()).splitlines()[2:]]
     assert all(len(r) == 5 for r in rows), [r for r in rows if len(r) != 5]
     return rows
 
 
-def test_readme_table_matches_the_expectations():
+def test_documented_table_matches_the_expectations():
     """Row by row: area, input, given, error and the full message as written in EXPECTED."""
     rows = _readme_rows()
     assert [r[:4] for r in rows] == [[c.area, c.what, f"`{c.given}`", c.expect] for c in bad_inputs.CASES]
@@ -176,3 +177,33 @@ def test_command_bad_input_exit_2_and_one_stderr_line_in_a_fresh_process(argv, p
     r = subprocess.run([sys.executable, str(ROOT / args[0]), *args[1:]], capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 2, (r.returncode, r.stderr)
     assert r.stderr.count("\n") == 1 and r.stderr.startswith(prefix), repr(r.stderr)
+
+
+def _console(args, cwd):
+    """The installed console command in a fresh process, from a directory outside the checkout
+    (so the checkout is not on sys.path: only the installed package is importable)."""
+    import os
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    return subprocess.run([sys.executable, "-m", "hertz_head_drop", *args], capture_output=True, text=True,
+                          cwd=cwd, env={**env, "MPLBACKEND": "Agg"}, timeout=600)
+
+
+def test_bad_inputs_command_runs_from_an_install(tmp_path):
+    """Every case is reached through the installed package: no row reports a missing top-level
+    module (it said "No module named 'compare'" for the empty sweep from an install)."""
+    r = _console(["bad-inputs"], tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = {ln.split(" | ")[1]: ln for ln in r.stdout.splitlines()[2:] if ln.startswith("| ")}
+    assert "No module named" not in r.stdout, [ln for ln in rows.values() if "No module named" in ln]
+    for what in ("negative mass to the Hertz solution", "unknown engine", "empty sweep"):
+        kind = rows[what].split(" | ")[3]
+        assert kind == EXPECTED[what][0], rows[what]
+
+
+def test_no_shipped_command_writes_the_docs(tmp_path):
+    """--write-readme is gone from the console command: refused (argparse's usage and error, exit 2),
+    and neither the README nor docs/ of the checkout changes (it rewrote the checkout's README, exit 0)."""
+    before = {p: p.read_bytes() for p in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]}
+    r = _console(["bad-inputs", "--write-readme"], tmp_path)
+    assert r.returncode == 2 and "unrecognized arguments: --write-readme" in r.stderr, (r.returncode, r.stderr)
+    assert {p: p.read_bytes() for p in before} == before

@@ -16,7 +16,7 @@ def test_bad_inputs_help_prints_help_not_the_table(capsys, monkeypatch):
         bad_inputs.main(["--help"])
     assert e.value.code == 0 and not ran
     out = capsys.readouterr().out
-    assert "usage:" in out and "--write-readme" in out and "| area |" not in out
+    assert "usage:" in out and "--write-readme" not in out and "| area |" not in out   # a developer tool now (tools/docs_tables.py)
     assert bad_inputs.main([]) == 0 and ran == [1]          # no argument: the table, as before
     assert "| area |" in capsys.readouterr().out
     with pytest.raises(SystemExit) as e:                     # a misspelt option is refused, not ignored
