@@ -16,11 +16,12 @@ from pathlib import Path
 from typing import Any
 
 from hertz_head_drop import engines
+from hertz_head_drop.errors import HHDError
 
 _EXPORT_HINT = "re-export it with: python calibration/export.py --engine {engine} --subject GROUP --out DIR"
 
 
-class ParamsFileError(ValueError):
+class ParamsFileError(HHDError, ValueError):
     """An exported parameter file that cannot be used (message says why and what to do)."""
 
 

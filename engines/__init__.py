@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import importlib
 
-from hertz_head_drop.engines.base import (Engine, EngineBackend, EngineError, NotSupported, TargetsReport,
-                                          TimestepTooCoarseError, Trajectory)
+from hertz_head_drop.engines.base import (Engine, EngineBackend, EngineError, EngineUnavailable, NotSupported,
+                                          TargetsReport, TimestepTooCoarseError, Trajectory)
 
 # registry name -> engine folder. Adding an engine = one folder + one line here. A value may
 # also be an EngineBackend instance (an engine defined at run time: tests, plug-ins).
@@ -70,5 +70,5 @@ def example_model(name: str):
     return found[name]
 
 
-__all__ = ["example_model", "Engine", "EngineBackend", "EngineError", "NotSupported", "REGISTRY", "TargetsReport",
+__all__ = ["example_model", "Engine", "EngineBackend", "EngineError", "EngineUnavailable", "NotSupported", "REGISTRY", "TargetsReport",
            "TimestepTooCoarseError", "Trajectory", "backend", "backends", "engine_names", "get_engine", "run_names"]

@@ -21,12 +21,14 @@ from __future__ import annotations
 import re
 
 from dataclasses import dataclass, field
+import functools
 import importlib.util
 import math
 from typing import Any, Callable, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
+from hertz_head_drop.errors import HHDError
 from hertz_head_drop.scenes import DropScene
 
 GAP_M = 1e-3                    # start gap between the head and the plane in the engine scenes, m
@@ -35,7 +37,7 @@ MIN_STEPS_PER_PULSE = 20        # fewer time steps than this cannot resolve a He
 STEPS_AFTER_REBOUND = 10        # steps a drop keeps running once the head has left the plane
 
 
-class EngineError(RuntimeError):
+class EngineError(HHDError, RuntimeError):
     """An engine could not produce a valid trajectory (NaN, tunnelling, no contact...)."""
 
 
@@ -134,6 +136,26 @@ class NotSupported(EngineError, ValueError):
     """The engine does not offer this call (the message names what to use instead)."""
 
 
+class EngineUnavailable(EngineError):
+    """The engine's simulator is not installed (an optional engine: OpenSim has no wheel on
+    macOS/ARM or Python 3.14). The message names the engine and the fix."""
+
+
+# the calls that need the simulator: on a backend whose simulator is missing, each raises
+# EngineUnavailable (one line) before it imports anything, instead of an ImportError traceback
+SIMULATOR_CALLS = ("engine", "simulate_many", "tune", "targets", "export", "engine_for_params", "isolate",
+                   "simulate_head", "apply", "apply_whole", "prepare_whole", "simulate_whole", "bench_pair",
+                   "bench_calibration")
+
+
+def _requires_simulator(call):
+    @functools.wraps(call)
+    def checked(self, *args, **kwargs):
+        self.require()
+        return call(self, *args, **kwargs)
+    return checked
+
+
 @dataclass
 class TargetsReport:
     """An engine's calibration-target tables for the run_all report.
@@ -165,6 +187,12 @@ class EngineBackend:
     apply_sets_timestep: bool = False     # a model patched by apply() carries the tuned timestep
     unavailable_reason: str = ""       # why available() is False, with the fix (for run_all's report)
 
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        for call in SIMULATOR_CALLS:      # an engine's own calls check for its simulator first
+            if call in cls.__dict__:
+                setattr(cls, call, _requires_simulator(cls.__dict__[call]))
+
     def offers(self, call: str) -> bool:
         """True when this engine implements ``call`` (overrides the interface's default)."""
         return getattr(type(self), call) is not getattr(EngineBackend, call)
@@ -172,7 +200,21 @@ class EngineBackend:
     # -- availability and provenance ------------------------------------------------------
     def available(self) -> bool:
         """True when the simulator imports (checked without importing it)."""
-        return self.simulator is None or importlib.util.find_spec(self.simulator) is not None
+        if self.simulator is None:
+            return True
+        try:
+            return importlib.util.find_spec(self.simulator) is not None
+        except (ImportError, ValueError):   # a broken or blocked install counts as missing
+            return False
+
+    def require(self) -> None:
+        """Nothing when the simulator is installed; else :class:`EngineUnavailable` naming the
+        engine and the fix."""
+        if not self.available():
+            reason = self.unavailable_reason or f"the {self.simulator} package is not installed: pip install {self.simulator}"
+            others = ", ".join(n for n in _installed_engines() if n != self.name)
+            raise EngineUnavailable(f"engine {self.name!r} ({self.label or self.name}) is not available: {reason}"
+                                    + (f"; or use another engine: {others}" if others else ""))
 
     def version(self) -> str:
         """The installed simulator's version string."""
@@ -272,3 +314,8 @@ class EngineBackend:
     def bench_calibration(self, scene: DropScene, heights_m: Sequence[float]) -> dict | None:
         """One calibration's cost record (mode, simulations, wall_s, worst error) for bench."""
         return None
+
+
+def _installed_engines() -> list[str]:
+    from hertz_head_drop import engines
+    return [b.name for b in engines.backends(available_only=True)]

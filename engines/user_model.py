@@ -37,13 +37,14 @@ from typing import Any
 import numpy as np
 
 from hertz_head_drop.engines.head_geometry import Shape, lowest_point
+from hertz_head_drop.errors import HHDError
 
 
 MASS_RATIO_WARN = 1.5        # a --geom mass from density x volume this far from its body's mass: warned
 MASS_PLAUSIBLE_FACTOR = 3.0  # a head mass this far (either way) from the age group's head mass: warned
 
 
-class CheckError(ValueError):
+class CheckError(HHDError, ValueError):
     """Bad input for the model check (one line, names the value and the fix)."""
 
 

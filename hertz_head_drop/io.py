@@ -8,6 +8,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from hertz_head_drop.errors import HHDError
+
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -79,7 +81,7 @@ def save_figure(path: Path, fig) -> Path:
         plt.close(fig)
 
 
-class OutputNotWritable(OSError):
+class OutputNotWritable(HHDError, OSError):
     """The output directory cannot be created or written (message names it and the fix)."""
 
 
@@ -114,13 +116,18 @@ _PROVENANCE_PACKAGES = ("hertz-head-drop", "mujoco", "pybullet", "numpy", "scipy
 def run_command(main, argv=None) -> int:
     """``main(argv)`` as a command's exit code; Ctrl-C gives one line and exit 130 (no
     traceback). Every output is written by rename (:func:`_atomic`), so an interrupted
-    write leaves no partial file behind."""
+    write leaves no partial file behind. An :class:`~hertz_head_drop.errors.HHDError` the
+    command did not word itself is its one stderr line and exit 2; any other exception is a
+    bug and keeps its traceback."""
     import sys
     try:
         return int(main(argv) or 0)
     except KeyboardInterrupt:
         print(INTERRUPTED_MSG, file=sys.stderr)
         return 130
+    except HHDError as e:
+        print(f"error: {' '.join(str(e).split())}", file=sys.stderr)
+        return 2
 
 
 def provenance(argv=None) -> dict[str, Any]:

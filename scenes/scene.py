@@ -14,10 +14,12 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Any, Mapping
 
+from hertz_head_drop.errors import HHDError
+
 G_MPS2 = 9.81  # m/s^2, the paper's value (Eq. 4)
 
 
-class SceneError(ValueError):
+class SceneError(HHDError, ValueError):
     """A scene field is outside its valid range."""
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from hertz_head_drop.compare import bad_inputs
+from tests.helpers import require
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "commands.md"
@@ -140,6 +141,8 @@ def test_every_case_has_an_expectation():
 
 @pytest.mark.parametrize("case", bad_inputs.CASES, ids=lambda c: f"{c.area}:{c.what}")
 def test_bad_input_gives_the_expected_error(case, tmp_path):
+    if "opensim" in (case.given + case.what).lower():   # an optional engine: skipped with the reason unless required
+        require("opensim")
     kind, msg, stderr = bad_inputs.run_case(case, tmp_path, raw=True)
     want_kind, want_msg = EXPECTED[case.what]
     assert kind == case.expect == want_kind, f"{case.given}: got {kind}: {msg}"
