@@ -29,8 +29,6 @@ import math
 import sys
 from pathlib import Path
 
-if __package__ in (None, ""):
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from hertz_head_drop.calibration.params_file import exporting_engines  # noqa: E402
 from hertz_head_drop import io  # noqa: E402

@@ -33,8 +33,6 @@ import warnings
 from dataclasses import replace
 from pathlib import Path
 
-if __package__ in (None, ""):
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from hertz_head_drop.engines.metrics import curve_rms_pct, metrics  # noqa: E402
 from hertz_head_drop import engines, io  # noqa: E402

@@ -21,8 +21,6 @@ import sys
 import time
 from pathlib import Path
 
-if __package__ in (None, ""):  # run as a script: make the repo importable without install
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 from hertz_head_drop import engines, io  # noqa: E402

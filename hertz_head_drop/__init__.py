@@ -13,16 +13,11 @@ here), the console command (:mod:`.cli`) and atomic output writing (:mod:`.io`).
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 __version__ = "0.2.0"
 
-# In a checkout the layout's folders (scenes/, engines/, ...) sit beside this one; listing
-# the checkout on the package path lets ``python compare/run_all.py`` run the checkout's own
-# code without an install. An installed wheel has them inside this folder instead.
-_CHECKOUT = Path(__file__).resolve().parent.parent
-if (_CHECKOUT / "pyproject.toml").is_file() and (_CHECKOUT / "scenes" / "__init__.py").is_file():
-    __path__.append(str(_CHECKOUT))
+# The package is found one way: installed. ``pip install -e .`` maps the checkout's folders
+# (scenes/, engines/, ...) into this namespace (pyproject.toml's package-dir), so the checkout's
+# scripts (``python compare/run_all.py``) run its own code; a wheel has them inside this folder.
 
 _API = ("drop_scene", "hertz", "simulate", "calibrate", "export", "check_model", "run_all", "metrics", "example_model",
         "DropResult", "Calibration", "DropScene", "Head", "Surface", "EngineSettings")

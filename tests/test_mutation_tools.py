@@ -1,16 +1,12 @@
-"""The mutation-score tooling (tests/mutation_score.py): the sample is every RATE-th mutant of
+"""The mutation-score tooling (tools/mutation_score.py): the sample is every RATE-th mutant of
 each module in name order from the offset, and every mutant judged equivalent has a reason and
 belongs to the core selection."""
 from __future__ import annotations
 
 import fnmatch
-import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import mutation_score as ms  # noqa: E402
-from mutation_stage import MUTANTS  # noqa: E402
+from tools import mutation_score as ms
+from tools.mutation_stage import MUTANTS
 
 
 def test_the_sample_takes_every_rate_th_mutant_of_each_module_from_the_offset():

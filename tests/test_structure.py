@@ -82,6 +82,21 @@ def test_imports_run_one_way():
     assert not bad, bad
 
 
+def test_one_way_to_find_code():
+    """Rule 9 (docs/architecture.md): code is found as the installed package only. No sys.path or
+    __path__ edits and no __import__ anywhere in the tree (shipped code, tests, tools)."""
+    bad = []
+    for f in sorted(p for d in LAYERS + ("hertz_head_drop", "data", "tests", "tools") for p in (ROOT / d).rglob("*.py")):
+        for node in ast.walk(ast.parse(f.read_text(), str(f))):
+            if not isinstance(node, ast.Call):
+                continue
+            fn = ast.unparse(node.func)
+            if fn in ("sys.path.insert", "sys.path.append", "__path__.append", "__path__.insert", "__import__") \
+                    or fn.startswith("sys.path.") or fn.startswith("__path__."):
+                bad.append(f"{f.relative_to(ROOT)}:{node.lineno}: {fn}")
+    assert not bad, bad
+
+
 def test_every_registry_entry_is_a_backend_with_its_own_name():
     for name in engines.REGISTRY:
         b = engines.backend(name)

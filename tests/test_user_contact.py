@@ -20,9 +20,8 @@ import pytest
 from hertz_head_drop.compare import check_model as cm
 from hertz_head_drop.engines.hertz import peaks_gravity
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from user_models import HEAD_MASS_KG, HEAD_RADIUS_M, head_on_torso_mjcf, mesh_head_mjcf  # noqa: E402
-from tests.helpers import require  # noqa: E402
+from tests.helpers import require
+from tests.user_models import HEAD_MASS_KG, HEAD_RADIUS_M, head_on_torso_mjcf, mesh_head_mjcf
 
 mujoco = require("mujoco")
 pybullet_data = require("pybullet_data")

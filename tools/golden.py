@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import re
 import subprocess
 import sys
@@ -144,7 +145,7 @@ def digests(out: Path, scratch: Path) -> dict[str, str]:
 
 def _run(args: list[str], cwd: Path) -> None:
     r = subprocess.run([sys.executable, *args], cwd=cwd, capture_output=True, text=True,
-                       env={**__import__("os").environ, "MPLBACKEND": "Agg", "PYTHONHASHSEED": "0"})
+                       env={**os.environ, "MPLBACKEND": "Agg", "PYTHONHASHSEED": "0"})
     if r.returncode not in (0, 1):   # check_model exits 1 on a FAIL verdict: that is an output too
         raise SystemExit(f"golden: {' '.join(args)} exited {r.returncode}: {r.stderr[-2000:]}")
 

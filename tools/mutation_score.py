@@ -1,12 +1,12 @@
 """Sample mutmut's mutants of the core modules and score them (issue 19).
 
-Run inside a stage made by ``tests/mutation_stage.py`` (the mutants must exist: any
+Run inside a stage made by ``tools/mutation_stage.py`` (the mutants must exist: any
 ``mutmut run`` generates them, e.g. ``mutmut run 'hertz_head_drop.engines.metrics.x_hic__mutmut_1'``)::
 
-    python tests/mutation_score.py names --offset 1      # the sample, one name per line
-    mutmut run --max-children 2 $(python tests/mutation_score.py names --offset 1)
-    python tests/mutation_score.py recheck --offset 1 --tests tests/test_fit_pybullet_mutants.py
-    python tests/mutation_score.py score --offset 1      # the README table (Markdown)
+    python tools/mutation_score.py names --offset 1      # the sample, one name per line
+    mutmut run --max-children 2 $(python tools/mutation_score.py names --offset 1)
+    python tools/mutation_score.py recheck --offset 1 --tests tests/test_fit_pybullet_mutants.py
+    python tools/mutation_score.py score --offset 1      # the docs/development.md table (Markdown)
 
 The sample is deterministic: within each module the mutants the core selection holds
 (``mutation_stage.MUTANTS``) are sorted by name and every ``RATE[module]``-th is taken,
@@ -125,8 +125,10 @@ def _module(key: str) -> str:
 
 def all_mutants(stage: Path) -> dict[str, object]:
     """{mutant name: exit code or None} of every generated mutant in the core selection."""
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from mutation_stage import MUTANTS
+    if __package__:                      # imported as tools.mutation_score (the tests)
+        from tools.mutation_stage import MUTANTS
+    else:                                # run as a script: tools/ is the script's directory
+        from mutation_stage import MUTANTS
     out = {}
     for f in sorted((stage / "mutants").rglob("*.meta")):
         for k, v in json.loads(f.read_text())["exit_code_by_key"].items():

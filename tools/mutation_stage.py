@@ -1,6 +1,6 @@
 """Stage the package for mutmut and print the command that mutation-tests the core modules.
 
-    python tests/mutation_stage.py /tmp/hhd-mut      # then run the printed commands (~15 min for the sample)
+    python tools/mutation_stage.py /tmp/hhd-mut      # then run the printed commands (~15 min for the sample)
 
 mutmut names a mutant after the file's path, while the tests import the package as
 ``hertz_head_drop.*`` (pyproject maps the checkout's folders into it). The stage is therefore
@@ -9,7 +9,7 @@ the wheel's layout: ``hertz_head_drop/{engines,scenes,...}`` plus ``tests/`` and
 
 Core modules (issue 19): the Hertz engine, the metrics, the MuJoCo and PyBullet calibration
 and check_model's grading. mutmut runs, per mutant, only the selected tests that reach the
-mutated function. Not run by CI (too slow); the score is reported in the README
+mutated function. Not run by CI (too slow); the score is reported in docs/development.md
 ("Development: tests and mutation score").
 """
 from __future__ import annotations
@@ -58,16 +58,16 @@ def stage(dest: Path) -> Path:
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if len(argv) != 1:
-        print("usage: python tests/mutation_stage.py DEST_DIR", file=sys.stderr)
+        print("usage: python tools/mutation_stage.py DEST_DIR", file=sys.stderr)
         return 2
     d = stage(Path(argv[0]))
     quoted = " ".join(f"'{m}'" for m in MUTANTS)
     env = "HHD_REQUIRE_ENGINES=mujoco,pybullet MPLBACKEND=Agg"
-    score = ROOT / "tests" / "mutation_score.py"
+    score = ROOT / "tools" / "mutation_score.py"
     print(f"staged in {d}; now run:\n"
           f"  cd {d} && export {env}\n"
           f"  mutmut run --max-children 2 'hertz_head_drop.engines.metrics.x_hic__mutmut_1'   # makes every mutant\n"
-          f"  mutmut run --max-children 2 $(python {score} names --offset 1)      # the sample (README), ~15 min\n"
+          f"  mutmut run --max-children 2 $(python {score} names --offset 1)      # the sample (docs/development.md), ~15 min\n"
           f"  python {score} recheck --offset 1 --tests tests/test_fit_pybullet_mutants.py tests/test_dissipation.py\n"
           f"  python {score} score --offset 1\n"
           f"or every core mutant (hours on 2 cores):\n  mutmut run --max-children 2 {quoted}")

@@ -1,7 +1,7 @@
 """Re-run the audit of issue 19: apply each of its nine bugs (and a 3 % change of the neonate
 modulus in data/) to a copy of the checkout and run the tests meant to catch it.
 
-    python tests/audit_mutations.py [NAME ...]     # ~2 min; prints KILLED / SURVIVED per bug
+    python tools/audit_mutations.py [NAME ...]     # ~2 min; prints KILLED / SURVIVED per bug
 
 Not collected by pytest (no test_ prefix): it copies the checkout ten times.
 """
