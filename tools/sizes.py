@@ -13,14 +13,12 @@ from __future__ import annotations
 
 import argparse
 import ast
-import re
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ("hertz_head_drop", "scenes", "engines", "calibration", "compare", "data")
 MODULE_LIMIT, FUNCTION_LIMIT = 400, 60
-SYS_PATH_EDIT = re.compile(r"sys\.path\.(insert|append)|__path__\.append")
 
 
 def modules(folders=SHIPPED) -> list[Path]:
@@ -42,11 +40,20 @@ def functions(path: Path) -> list[tuple[str, int]]:
     return out
 
 
+def path_edits(path: Path) -> int:
+    """Calls that edit the import path: ``sys.path.insert/append``, ``__path__.append``, ``__import__``."""
+    n = 0
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Call):
+            fn = ast.unparse(node.func)
+            n += fn.startswith(("sys.path.", "__path__.")) or fn == "__import__"
+    return n
+
+
 def measure(folders=SHIPPED) -> dict:
     mods = {str(p.relative_to(ROOT)): len(p.read_text().splitlines()) for p in modules(folders)}
     funcs = {f"{p.relative_to(ROOT)}::{n}": k for p in modules(folders) for n, k in functions(p)}
-    edits = {str(p.relative_to(ROOT)): len(SYS_PATH_EDIT.findall(p.read_text()))
-             for p in modules(folders + ("tests", "tools")) if p.resolve() != Path(__file__).resolve()}
+    edits = {str(p.relative_to(ROOT)): path_edits(p) for p in modules(folders + ("tests", "tools"))}
     return {"modules": mods, "functions": funcs, "path_edits": {k: v for k, v in edits.items() if v}}
 
 
@@ -60,7 +67,7 @@ def report(m: dict, markdown: bool, every: bool) -> str:
         (f"modules over {MODULE_LIMIT} lines", len(big)), ("largest module", f"{max(mods.values())} lines"),
         ("functions and methods", len(funcs)), (f"functions over {FUNCTION_LIMIT} lines", len(long)),
         ("median function", f"{sizes[len(sizes) // 2]} lines"), ("largest function", f"{sizes[-1]} lines"),
-        ("sys.path / __path__ edits (whole tree)", sum(m["path_edits"].values())),
+        ("sys.path / __path__ edits, __import__ calls (whole tree)", sum(m["path_edits"].values())),
     ]
     rows_mod = sorted(mods.items(), key=lambda t: -t[1]) if every else big
     if markdown:
