@@ -54,6 +54,7 @@ import pandas as pd  # noqa: E402
 from hertz_head_drop import engines as engine_registry  # noqa: E402
 from hertz_head_drop import io  # noqa: E402
 from hertz_head_drop.compare.report import md_table  # noqa: E402
+from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 from hertz_head_drop.scenes import G_MPS2, EngineSettings, registry  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -107,7 +108,7 @@ def bench_per_drop(repeats: int = 15) -> list[dict]:
         if not b.offers("bench_pair"):
             continue
         for name in PER_DROP_SCENES:
-            scene = registry.scenario(name).with_settings(timestep_s=1e-4)
+            scene = registry.scenario(name).with_settings(timestep_s=DEFAULT_TIMESTEP_S)
             suite, bare, n, close = b.bench_pair(scene)
             ts_suite, ts_bare = [], []
             suite(), bare()
@@ -131,7 +132,7 @@ CALIBRATION_CASES = (("aprica", "steel", (0.376,)), ("neonate", "aluminium", (0.
 
 def bench_calibration() -> list[dict]:
     rows = []
-    st = EngineSettings(timestep_s=1e-4)
+    st = EngineSettings(timestep_s=DEFAULT_TIMESTEP_S)
     for b in engine_registry.backends(available_only=True):
         if not b.offers("bench_calibration"):
             continue

@@ -16,13 +16,14 @@ import numpy as np
 import pandas as pd
 
 from hertz_head_drop import engines, io
+from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 from hertz_head_drop.engines.metrics import curve_rms_pct, metrics
 from hertz_head_drop.compare.reproduce import scenario_for, load
 from hertz_head_drop.engines.hertz import HertzEngine
 from hertz_head_drop.engines.hertz.fast import scene_metrics
 from hertz_head_drop.scenes import G_MPS2, registry
 
-TIMESTEP_S = 1e-4
+TIMESTEP_S = DEFAULT_TIMESTEP_S
 METRICS = ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "time_to_peak_ms", "peak_force_N", "hic15",
            "loading_jerk_g_per_ms")
 QUICK_SCENARIOS = ("aprica_steel_base", "neonate_aluminium_15cm", "neonate_aluminium_30cm", "P14M_aluminium_30cm")

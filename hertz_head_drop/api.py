@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 from hertz_head_drop import engines
+from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 from hertz_head_drop.calibration.export import export
 from hertz_head_drop.compare.check_model import check as check_model
 from hertz_head_drop.compare.pipeline import run as run_all
@@ -67,7 +68,7 @@ class Calibration:
         return DropResult(tr, metrics(tr), self.engine_name)
 
 
-def drop_scene(subject: str, surface: str = "aluminium", height_m: float = 0.30, timestep_s: float = 1e-4,
+def drop_scene(subject: str, surface: str = "aluminium", height_m: float = 0.30, timestep_s: float = DEFAULT_TIMESTEP_S,
                **settings) -> DropScene:
     """The drop of a registry subject (``neonate``, ``9mo``, ``aprica``, ``P14M``, ...) from
     ``height_m`` onto ``surface`` (steel, aluminium, concrete, hard_foam), with the engine

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Mapping
 
 from hertz_head_drop.errors import HHDError
+from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 
 G_MPS2 = 9.81  # m/s^2, the paper's value (Eq. 4)
 
@@ -104,7 +105,7 @@ class EngineSettings:
     extras by the engine's own names (e.g. ``{"solref": (-S, -D)}``).
     """
 
-    timestep_s: float = 1e-4
+    timestep_s: float = DEFAULT_TIMESTEP_S
     duration_s: float | None = None
     integrator: str = "implicitfast"
     solver: str = "Newton"

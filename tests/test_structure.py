@@ -184,3 +184,27 @@ def test_package_docstring_example():
     import doctest
     import hertz_head_drop
     assert doctest.testmod(hertz_head_drop).failed == 0
+
+
+# Rule 7 (docs/architecture.md): the default timestep has one home, scenes/defaults.py. These
+# files still write the number out (they are being edited by issues 23 and 25); the list may
+# only shrink: a new 1e-4 timestep literal anywhere else fails here.
+TIMESTEP_LITERALS_LEFT = {"calibration/export.py": 2, "compare/check_model.py": 1, "compare/drop.py": 1,
+                          "compare/sweep.py": 3, "engines/mujoco/export.py": 1}
+
+
+def test_the_default_timestep_has_one_home():
+    from hertz_head_drop.scenes import EngineSettings
+    from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
+    assert EngineSettings().timestep_s is DEFAULT_TIMESTEP_S
+    found = {}
+    for f, tree in _modules():
+        lines = (ROOT / f).read_text().splitlines()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Constant) and node.value == 1e-4 and not isinstance(node.value, bool):
+                line = lines[node.lineno - 1].lower()
+                if "timestep" in line or "dt" in line:
+                    found[str(f)] = found.get(str(f), 0) + 1
+    assert found.pop("scenes/defaults.py") == 1
+    assert all(found.get(f, 0) <= n for f, n in TIMESTEP_LITERALS_LEFT.items()), found
+    assert set(found) <= set(TIMESTEP_LITERALS_LEFT), {f: n for f, n in found.items() if f not in TIMESTEP_LITERALS_LEFT}

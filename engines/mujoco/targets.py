@@ -18,6 +18,7 @@ import pandas as pd
 from hertz_head_drop.engines.base import TargetsReport
 from hertz_head_drop.engines.mujoco.fit import DEFAULT_HEIGHTS_M, calibrate, max_timestep_within
 from hertz_head_drop.scenes import registry
+from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 from hertz_head_drop.scenes.scene import EngineSettings
 
 METRICS = (("peak_accel_g", "peak_accel_err_pct"), ("pulse_width_ms", "pulse_width_err_pct"),
@@ -52,7 +53,7 @@ def _rows(subject, cal, tol):
     return out
 
 
-def benchmark_rows(subjects=("aprica", "neonate", "P12M", "P14M", "P15F"), timestep_s=1e-4) -> pd.DataFrame:
+def benchmark_rows(subjects=("aprica", "neonate", "P12M", "P14M", "P15F"), timestep_s=DEFAULT_TIMESTEP_S) -> pd.DataFrame:
     """Tidy rows (subject, mode, height_m, metric, mujoco_value, hertz_value, err_pct,
     rollouts, wall_s, solref, solimp, target_pct, pass, converged)."""
     rows = []
@@ -78,9 +79,9 @@ def report() -> TargetsReport:
         max_rollouts=("rollouts", "max"), max_wall_s=("wall_s", "max")).reset_index()
     ts = []
     for subj, surf, h in (("aprica", "steel", 0.376), ("neonate", "aluminium", 0.30), ("P14M", "aluminium", 0.30)):
-        cal = calibrate(registry.drop(subj, surf, h, settings=EngineSettings(timestep_s=1e-4)))
+        cal = calibrate(registry.drop(subj, surf, h, settings=EngineSettings(timestep_s=DEFAULT_TIMESTEP_S)))
         r = max_timestep_within(cal, tol_pct=1.0)
-        ts.append({"subject": subj, "height_m": h, "calibrated_at_s": 1e-4,
+        ts.append({"subject": subj, "height_m": h, "calibrated_at_s": DEFAULT_TIMESTEP_S,
                    "max_timestep_peak_within_1pct_s": r["max_timestep_s"],
                    "max_timestep_all_metrics_within_1pct_s": r["max_timestep_all_metrics_s"],
                    "limited_by_grid_2e-3": r["limited_by_grid"]})

@@ -38,6 +38,7 @@ from scipy import optimize
 from hertz_head_drop.engines.metrics import curve_rms_pct, metrics
 from hertz_head_drop.engines.base import EngineError, scene_heights
 from hertz_head_drop.engines.metrics import worst_err_pct
+from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 from hertz_head_drop.engines.hertz import HertzEngine
 from hertz_head_drop.engines.pybullet.drop import PybulletEngine, pybullet_version
 from hertz_head_drop.scenes import DropScene
@@ -203,7 +204,7 @@ def _bounded_log_fit(obj, lo: float, hi: float, max_evaluations: int):
 
 
 # --- the 1-D stiffness calibration -----------------------------------------------------------
-def calibrate(subject: str | DropScene, heights_m: Sequence[float] = (0.30,), timestep_s: float = 1e-4,
+def calibrate(subject: str | DropScene, heights_m: Sequence[float] = (0.30,), timestep_s: float = DEFAULT_TIMESTEP_S,
               criterion: str = "curve_lsq", contact_damping: float = 0.0, lateral_friction: float = 0.5,
               max_evaluations: int = MAX_EVALUATIONS, surface: str = "aluminium",
               engine: PybulletEngine | None = None) -> PybulletCalibration:
@@ -330,7 +331,7 @@ def evaluate_params(subject: str | DropScene, heights_m: Sequence[float], timest
 
 
 def scheduled(subject: str | DropScene, heights_m: Sequence[float] = (0.15, 0.30, 2.0),
-              timestep_s: float = 1e-4, schedule: str | Callable = "hertz",
+              timestep_s: float = DEFAULT_TIMESTEP_S, schedule: str | Callable = "hertz",
               surface: str = "aluminium", tol_pct: float = 2.5) -> PybulletCalibration:
     """Scheduled-stiffness mode: no fit, just evaluate ``schedule`` (K updated every step)
     and report the errors; ``converged`` means every peak/pulse/compression error is
@@ -351,7 +352,7 @@ def scheduled(subject: str | DropScene, heights_m: Sequence[float] = (0.15, 0.30
 
 
 def stiffness_law(subject: str | DropScene, heights_m: Sequence[float] = (0.15, 0.30, 0.60, 1.0, 2.0),
-                  timestep_s: float = 1e-4, criterion: str = "curve_lsq", contact_damping: float = 0.0,
+                  timestep_s: float = DEFAULT_TIMESTEP_S, criterion: str = "curve_lsq", contact_damping: float = 0.0,
                   surface: str = "aluminium") -> dict[str, Any]:
     """Fit K at each impact speed and the law K = c v0^p (least squares in log-log).
 
@@ -381,7 +382,7 @@ def stiffness_for_speed(law: dict[str, Any], v0_mps: float) -> float:
     return float(law["c"] * float(v0_mps) ** law["p"])
 
 
-def damping_for_restitution(subject: str | DropScene, height_m: float = 0.30, timestep_s: float = 1e-4,
+def damping_for_restitution(subject: str | DropScene, height_m: float = 0.30, timestep_s: float = DEFAULT_TIMESTEP_S,
                             restitution: float = 0.75, contact_stiffness: float | None = None,
                             criterion: str = "curve_lsq", max_evaluations: int = MAX_EVALUATIONS,
                             surface: str = "aluminium", tol: float = 1e-3) -> PybulletCalibration:
@@ -450,7 +451,7 @@ def damping_for_restitution(subject: str | DropScene, height_m: float = 0.30, ti
                                                                       "max_compression_err_pct")}})
 
 
-def tradeoff(subject: str | DropScene, height_m: float = 0.30, timestep_s: float = 1e-4,
+def tradeoff(subject: str | DropScene, height_m: float = 0.30, timestep_s: float = DEFAULT_TIMESTEP_S,
              criteria: Sequence[str] = CRITERIA, contact_damping: float = 0.0,
              surface: str = "aluminium") -> pd.DataFrame:
     """For each criterion: the fitted K and the resulting error in every metric (one row each)."""

@@ -28,6 +28,7 @@ import pandas as pd
 
 from hertz_head_drop.engines.base import TargetsReport
 from hertz_head_drop.engines.pybullet import fit as pf
+from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 
 CAL_HEIGHT_M = 0.30
 EVAL_HEIGHTS_M = (0.15, 0.30, 2.0)
@@ -51,7 +52,7 @@ def _rows_from(subject, mode, details, simulations, wall_s, K, C, timestep_s, ca
 
 
 def benchmark_rows(subjects: Sequence[str] = ("aprica", "neonate", "P12M", "P14M", "P15F"),
-                   timestep_s: float = 1e-4) -> pd.DataFrame:
+                   timestep_s: float = DEFAULT_TIMESTEP_S) -> pd.DataFrame:
     rows = []
     for subj in subjects:
         for crit in pf.CRITERIA:
