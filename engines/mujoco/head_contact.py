@@ -51,12 +51,13 @@ import mujoco
 
 from hertz_head_drop.engines.mujoco.hertz_contact import (HertzForce, MassScaledContact, deepest_point,
                                                          effective_mass)
+from hertz_head_drop.errors import HHDError
 
 MODES = ("applied", "scaled")
 PAIR_OFF_MARGIN_M = -1.0
 
 
-class HeadContactError(ValueError):
+class HeadContactError(HHDError, ValueError):
     """A HeadContact cannot be built for this model (names the value and the fix)."""
 
 
