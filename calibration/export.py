@@ -35,6 +35,7 @@ if __package__ in (None, ""):
 from hertz_head_drop.calibration.params_file import exporting_engines  # noqa: E402
 from hertz_head_drop import io  # noqa: E402
 from hertz_head_drop.engines import TimestepTooCoarseError  # noqa: E402
+from hertz_head_drop.engines.export_text import ExportExistsError  # noqa: E402
 from hertz_head_drop.scenes import EngineSettings, SceneError, registry  # noqa: E402
 from hertz_head_drop.scenes.options import add_head_options, parse_heights, scene_from_args  # noqa: E402
 from hertz_head_drop.calibration.restitution_args import (add_restitution_args, check_restitution_args,  # noqa: E402
@@ -55,7 +56,7 @@ def export(engine: str, subject, out_dir, timestep_s: float = 1e-4, heights_m=(0
     paste into their models into ``out_dir``; returns the JSON record (its ``files`` lists
     the paths). ``max_evaluations``: the calibration budget (MuJoCo rollouts, default 100;
     PyBullet objective evaluations). ``force``: replace existing files (default: refuse,
-    FileExistsError). ``argv``: the command line recorded in the provenance. ``restitution``
+    ExportExistsError, a FileExistsError). ``argv``: the command line recorded in the provenance. ``restitution``
     (None or 1: elastic) makes the target the Hunt–Crossley reference, alpha by
     ``damping_formula``."""
     from hertz_head_drop import engines
@@ -131,7 +132,7 @@ def main(argv=None) -> int:
                 io.write_json(Path(res["files"]["json"]), {**json.loads(Path(res["files"]["json"]).read_text()),
                                                            "protocol": proto_rec})
     except (SceneError, ValueError, RuntimeError, OSError) as e:
-        msg = e.for_command_line() if isinstance(e, TimestepTooCoarseError) else e
+        msg = e.for_command_line() if isinstance(e, (TimestepTooCoarseError, ExportExistsError)) else e
         print(f"error: {msg}", file=sys.stderr)
         return 2
     if a.json:

@@ -33,9 +33,22 @@ def target_verdict(achieved: list[dict], tol_pct: float) -> dict[str, Any]:
             "worst_metric": worst[2], "met": bool(worst[0] <= tol_pct)}
 
 
+class ExportExistsError(FileExistsError):
+    """An export would replace files an earlier export wrote. The message names the API's
+    ``force=True`` / ``out_dir``; :meth:`for_command_line` words the fix as the command's
+    ``--force`` / ``--out``."""
+
+    def __init__(self, what: str):
+        self.what = what
+        super().__init__(f"{what}; pass force=True to overwrite it, or choose another out_dir")
+
+    def for_command_line(self) -> str:
+        return f"{self.what}; pass --force to overwrite it, or choose another --out"
+
+
 def refuse_overwrite(paths: dict[str, Path], force: bool) -> None:
-    """FileExistsError when any of ``paths`` exists and not ``force`` (names the file and,
-    from the old JSON, the heights and timestep it was tuned at)."""
+    """:class:`ExportExistsError` (a FileExistsError) when any of ``paths`` exists and not
+    ``force`` (names the file and, from the old JSON, the heights and timestep it was tuned at)."""
     if force:
         return
     existing = [p for p in paths.values() if p.exists()]
@@ -47,7 +60,7 @@ def refuse_overwrite(paths: dict[str, Path], force: bool) -> None:
         what = f" (tuned at heights {old.get('heights_m')} m, timestep {old.get('timestep_s')} s)"
     except (OSError, ValueError):
         pass
-    raise FileExistsError(f"{existing[0]} already exists{what}; pass --force to overwrite it, or choose another --out")
+    raise ExportExistsError(f"{existing[0]} already exists{what}")
 
 
 def file_stem(engine: str, scene: DropScene) -> str:
