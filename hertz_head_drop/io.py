@@ -154,10 +154,41 @@ def provenance(argv=None) -> dict[str, Any]:
             "versions": versions, "commit": commit, "command": " ".join(args)}
 
 
-def provenance_line(prov: dict[str, Any]) -> str:
-    """:func:`provenance` as one line, for file comments and the report."""
+def command_options(command: str) -> str:
+    """A command line stated as ``PROGRAM with options engine=mujoco subject=9mo force ...``:
+    every ``--name value`` becomes ``name=value`` (a flag alone, ``name``). For XML comments,
+    which may not contain ``--``: the command itself cannot be printed there, and replacing
+    ``--`` would print a command that fails when pasted."""
+    toks = command.split()
+    i = next((j for j, t in enumerate(toks) if t.startswith("-") and not _is_number(t)), len(toks))
+    prog, opts = " ".join(toks[:i]), []
+    while i < len(toks):
+        name = toks[i].lstrip("-")
+        if "=" in name or i + 1 >= len(toks) or (toks[i + 1].startswith("-") and not _is_number(toks[i + 1])):
+            opts.append(name)
+            i += 1
+        else:
+            opts.append(f"{name}={toks[i + 1]}")
+            i += 2
+    return f"{prog} with options {' '.join(opts)}" if opts else prog
+
+
+def _is_number(tok: str) -> bool:
+    try:
+        float(tok)
+        return True
+    except ValueError:
+        return False
+
+
+def provenance_line(prov: dict[str, Any], xml_comment: bool = False) -> str:
+    """:func:`provenance` as one line, for file comments and the report. ``xml_comment``:
+    the command is stated by its options (:func:`command_options`; '--' is illegal in an XML
+    comment), pointing to the JSON's ``provenance.command`` for the command line itself."""
     v = ", ".join(f"{k} {x}" for k, x in prov["versions"].items() if x)
-    return f"generated {prov['date_utc']} by `{prov['command']}`; commit {prov['commit'] or 'n/a (not a git checkout)'}; {v}"
+    cmd = (f"{command_options(prov['command'])} (name=value is the command's flag NAME, "
+           "with two leading dashes, followed by VALUE; the JSON's provenance.command is the command line)" if xml_comment else f"`{prov['command']}`")
+    return f"generated {prov['date_utc']} by {cmd}; commit {prov['commit'] or 'n/a (not a git checkout)'}; {v}"
 
 
 VERBOSE_ENV = "HHD_VERBOSE"  # read by engines/pybullet/quiet.py (and inherited by worker processes)

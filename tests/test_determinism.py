@@ -18,7 +18,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SEEDS = ("1", "2")
 PROVENANCE_KEYS = ("date_utc", "command")
-PROV_LINE = re.compile(r"generated \S+ by (`|<code>).*?(`|</code>);")
+# the command in backticks, in <code>, or (XML comments, io.command_options) stated by its options
+PROV_LINE = re.compile(r"generated \S+ by (`.*?`|<code>.*?</code>|\S+ with options .*? is the command line\));")
 
 
 def _mask_prov(text: str) -> str:

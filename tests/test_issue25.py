@@ -22,3 +22,41 @@ def test_api_export_refusal_names_the_argument_not_a_flag(tmp_path, engine, exis
     rc = export_cli.main(["--engine", engine, "--subject", "neonate", "--heights", "0.3", "--out", str(tmp_path)])
     err = capsys.readouterr().err
     assert rc == 2 and "pass --force" in err and "force=True" not in err
+
+
+# 2. an XML comment states the command by its options, and they rebuild the command line
+def _xml_comments(path):
+    import xml.etree.ElementTree as ET
+    text = path.read_text()
+    root = ET.fromstring(f"<wrap>{text.split('?>', 1)[-1]}</wrap>",
+                         parser=ET.XMLParser(target=ET.TreeBuilder(insert_comments=True)))
+    return [el.text for el in root.iter() if el.tag is ET.Comment]
+
+
+def _argv_from_comment(comment):
+    import re
+    m = re.search(r" by (\S+) with options (.*?) \(name=value is", comment)
+    assert m, comment
+    argv = []
+    for opt in m.group(2).split():
+        name, _, value = opt.partition("=")
+        argv += [f"--{name}"] + ([value] if value else [])
+    return m.group(1), argv
+
+
+@pytest.mark.parametrize("engine", ["mujoco", "pybullet"])
+def test_xml_comments_state_the_command_that_was_run(tmp_path, engine, capsys):
+    pytest.importorskip(engine)
+    argv = ["--engine", engine, "--subject", "neonate", "--heights", "0.3", "--max-evaluations", "5",
+            "--out", str(tmp_path), "--force"]
+    export_cli.main(argv)
+    capsys.readouterr()
+    xml_files = sorted(p for p in tmp_path.iterdir() if p.suffix in (".xml", ".urdf"))
+    assert xml_files
+    for path in xml_files:
+        found = [c for c in _xml_comments(path) if " with options " in c]
+        assert found, path.name
+        for c in found:
+            assert "- -" not in c
+            prog, rebuilt = _argv_from_comment(c)
+            assert prog == "calibration/export.py" and rebuilt == argv, path.name

@@ -23,7 +23,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "golden"
-PROV_LINE = re.compile(r"generated \S+ by (`|<code>).*?(`|</code>);")
+# the command in backticks, in <code>, or (XML comments, io.command_options) stated by its options
+PROV_LINE = re.compile(r"generated \S+ by (`.*?`|<code>.*?</code>|\S+ with options .*? is the command line\));")
 PROVENANCE_KEYS = ("date_utc", "command", "commit", "git_commit")
 COMMIT = re.compile(r"\b[0-9a-f]{40}\b")
 

@@ -75,7 +75,7 @@ def _status(record: dict) -> str:
 
 
 def snippet_xml(cal: MujocoCalibration, record: dict | None = None) -> str:
-    status = f" This contact {_status(record)}. {provenance_line(record['provenance'])}." if record else ""
+    status = f" This contact {_status(record)}. {provenance_line(record['provenance'], xml_comment=True)}." if record else ""
     return ("<!-- " + xml_comment(f"MuJoCo {mujoco.__version__} contact class for {cal.subject}: Hertz k="
             f"{cal.stiffness_N_per_m1p5:g} N/m^1.5, m={cal.mass_kg:g} kg, tuned at timestep {cal.timestep_s:g} s "
             f"({cal.integrator}), heights {cal.heights_m} m. The <option timestep> below sets that timestep: include "
@@ -96,7 +96,7 @@ def scene_xml(cal: MujocoCalibration, gravity_mps2: float = 9.81, gap_m: float =
     return f"""<mujoco model="drop_{cal.subject}">
   <!-- stand-alone drop: {cal.subject} head onto a rigid plane; keyframes start 1 mm above the plane
        moving down at sqrt(v0^2 - 2 g gap) so the head touches down at v0 = sqrt(2 g h).
-       {xml_comment(_status(record) + ". " + provenance_line(record["provenance"])) if record else ""} -->
+       {xml_comment(_status(record) + ". " + provenance_line(record["provenance"], xml_comment=True)) if record else ""} -->
   <option timestep="{_f(cal.timestep_s)}" gravity="0 0 {_f(-gravity_mps2)}" integrator="{cal.integrator}"
           solver="{cal.solver}" cone="{cal.cone}"/>
   <default>

@@ -259,7 +259,7 @@ def export(subject: str | DropScene, timestep_s: float, heights_m: Sequence[floa
     status = _status_text({"achieved": achieved, "meets_target": verdict, "achieved_speed_law": achieved_law,
                            "meets_target_speed_law": verdict_law})
     write_text(urdf_path, urdf_text(name, s0.mass_kg, s0.head.radius_m, K, C, lateral_friction, pybullet_version(),
-                                    status=f"{status} {provenance_line(prov)}"))
+                                    status=f"{status} {provenance_line(prov, xml_comment=True)}"))
     # re-simulate from the written URDF (its <contact> block supplies K, C, friction)
     eng = PybulletEngine(urdf_path=urdf_path, lateral_friction=lateral_friction)
     try:
