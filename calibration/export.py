@@ -171,6 +171,7 @@ def protocol_scene(a):
     if a.mass is None:
         raise SceneError(f"--protocol {p.name} needs --mass KG (the head's mass"
                          + (f"; the protocol's nominal head is {p.head_mass_kg:g} kg)" if p.head_mass_kg else ")"))
+    registry.check_mass(a.mass)
     heights = [registry.check_height(h, a.allow_high, "--protocol heights") for h in p.heights_m]
     k, rows = protocols.corridor_middle_k(p, a.mass, subject=a.subject)
     radius = a.radius if a.radius is not None else DEFAULT_PROTOCOL_RADIUS_M

@@ -176,6 +176,9 @@ CASES: list[Case] = [
          lambda t: _mujoco(_scene().with_settings(solver="lbfgs"))),
     Case("scene", "friction cone MuJoCo does not have", "EngineSettings(cone='round') on mujoco", "SceneError",
          "valid: elliptic", lambda t: _mujoco(_scene().with_settings(cone="round"))),
+    Case("scene", "head mass in grams on the command line", "drop.py --mass 2159 --radius 0.05 ...", "exit 2",
+         "--mass 2.159", lambda t: _cli("hertz_head_drop.compare.drop", [
+             "--mass", "2159", "--radius", "0.05", "--modulus", "0.5e6", "--poisson", "0.45", "--height", "0.3"])),
     Case("scene", "negative mass to the Hertz solution", "hertz.peaks(m=-1, k, v0)", "ValueError", "mass_kg",
          lambda t: __import__("engines.hertz").hertz.peaks(-1.0, 1e5, 2.0)),
     # --- names ----------------------------------------------------------------------------------

@@ -13,7 +13,8 @@ def add_head_options(ap: argparse.ArgumentParser) -> None:
     """The head, surface and height options shared by drop.py and export.py."""
     ap.add_argument("--subject", help="a paper subject or age group, case-insensitive: "
                     + ", ".join(registry.subject_names()) + " (or give --mass --radius --modulus --poisson)")
-    ap.add_argument("--mass", type=float, help="custom head: mass, kg")
+    ap.add_argument("--mass", type=float, help="custom head: mass, kg (refused above "
+                    f"{registry.MAX_PLAUSIBLE_HEAD_MASS_KG:g} kg: usually grams, e.g. 2159 for 2.159)")
     ap.add_argument("--radius", type=float, help="custom head: radius, m")
     ap.add_argument("--modulus", type=float, help="custom head: Young's modulus, Pa")
     ap.add_argument("--poisson", type=float, help="custom head: Poisson ratio, [0, 0.5)")
@@ -39,6 +40,7 @@ def custom_surface(a) -> Surface | None:
 def scene_from_args(a, height_m: float, settings: EngineSettings) -> DropScene:
     """The drop scene of the head/surface options at ``height_m`` (m)."""
     surf = custom_surface(a)
+    registry.check_mass(a.mass)
     custom = [v is not None for v in (a.mass, a.radius, a.modulus, a.poisson)]
     if a.subject:
         if any(custom):

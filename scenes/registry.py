@@ -39,6 +39,12 @@ SENSITIVITY = 0.25                                  # +-25 % on E and R (Tables 
 # and covers falls from furniture, stairs and a carer's arms; a height above it is far
 # more often a unit slip (--height 30 meaning cm gives a 30 m drop) than a real case.
 MAX_PLAUSIBLE_HEIGHT_M = 3.0
+# A head mass given on a command line above this is refused: it is almost surely grams
+# (--mass 2159 for a 2.159 kg head). 50 kg is 11x the heaviest head in data/ (Hybrid III
+# 50th male, 4.54 kg) and 5x the heaviest effective mass measured for a head-first fall of a
+# whole infant body (MIMo, 10.27 kg; see calibrating at m_eff), while any head the suite
+# models written in grams is >= 534 (the neonate's 0.534 kg).
+MAX_PLAUSIBLE_HEAD_MASS_KG = 50.0
 # Hertz's law is a small-strain result (contact radius a = sqrt(R d) << R, half-space).
 # Compression tests of elastomer spheres (Tatara 1991, J. Eng. Mater. Technol. 113) follow
 # Hertz up to about 10 % of the diameter, i.e. 20 % of the radius (a/R = 0.45), and stiffen
@@ -60,6 +66,21 @@ def check_height(height_m: float, allow_high: bool = False, option: str = "--hei
             f"{option} {h:g} m is above the plausible limit of {MAX_PLAUSIBLE_HEIGHT_M:g} m for an infant "
             f"head drop (heights are in metres: 30 cm is {option} 0.3); pass --allow-high to run it anyway")
     return h
+
+
+class ImplausibleMassError(SceneError):
+    """A command-line head mass above MAX_PLAUSIBLE_HEAD_MASS_KG (a mass in grams, most likely)."""
+
+
+def check_mass(mass_kg: float | None, option: str = "--mass") -> float | None:
+    """``mass_kg`` unchanged (None stays None), or :class:`ImplausibleMassError` above
+    :data:`MAX_PLAUSIBLE_HEAD_MASS_KG` (the message names the value and the fix)."""
+    if mass_kg is None or not float(mass_kg) > MAX_PLAUSIBLE_HEAD_MASS_KG:
+        return mass_kg
+    m = float(mass_kg)
+    raise ImplausibleMassError(
+        f"{option} {m:g} kg is above the plausible limit of {MAX_PLAUSIBLE_HEAD_MASS_KG:g} kg for a head "
+        f"(masses are in kg: {m:g} g is {option} {m / 1000:g})")
 
 
 def strain_note(max_compression_m: float, radius_m: float) -> str | None:

@@ -59,6 +59,8 @@ EXPECTED = {  # what: (error, message as the README shows it; <tmp> is the tempo
         ('SceneError', "EngineSettings.solver = 'lbfgs' is not a MuJoCo solver; valid: newton, cg, pgs"),
     'friction cone MuJoCo does not have':
         ('SceneError', "EngineSettings.cone = 'round' is not a MuJoCo cone; valid: elliptic, pyramidal"),
+    'head mass in grams on the command line':
+        ('exit 2', 'error: --mass 2159 kg is above the plausible limit of 50 kg for a head (masses are in kg: 2159 g is --mass 2.159)'),
     'negative mass to the Hertz solution':
         ('ValueError', 'hertz: mass_kg must be finite and > 0, got [-1.0]'),
     'unknown subject':
@@ -155,16 +157,28 @@ def _readme_rows():
     return rows
 
 
+# Cases added while README.md is frozen for its rewrite (issue 25): they are tested above but not
+# yet in the README's table. Whoever next writes the README runs
+# ``python compare/bad_inputs.py --write-readme`` and empties this set (the test below fails
+# once a pending row is in the README, so the set cannot go stale).
+README_PENDING = {"head mass in grams on the command line"}
+
+
 def test_readme_table_matches_the_expectations():
     """Row by row: area, input, given, error and the full message as written in EXPECTED."""
     rows = _readme_rows()
-    assert [r[:4] for r in rows] == [[c.area, c.what, f"`{c.given}`", c.expect] for c in bad_inputs.CASES]
+    assert not README_PENDING & {r[1] for r in rows}, "the README has these rows now: empty README_PENDING"
+    assert README_PENDING <= set(EXPECTED)
+    assert [r[:4] for r in rows] == [[c.area, c.what, f"`{c.given}`", c.expect] for c in bad_inputs.CASES
+                                     if c.what not in README_PENDING]
     for r in rows:
         assert (r[3], r[4]) == EXPECTED[r[1]], r[1]
 
 
 @pytest.mark.parametrize("argv,prefix", [
     (["compare/drop.py", "--subject", "7mo"], "error: unknown subject '7mo'"),
+    (["compare/drop.py", "--mass", "2159", "--radius", "0.05", "--modulus", "0.5e6", "--poisson", "0.45"],
+     "error: --mass 2159 kg is above the plausible limit"),
     (["compare/run_all.py", "--engines", "hertz,mujocco", "--out", "{tmp}/r"], "run_all: error: unknown engine 'mujocco'"),
     (["calibration/export.py", "--engine", "mujoco", "--subject", "neonate", "--max-evaluations", "0", "--out", "{tmp}/e"],
      "error: --max-evaluations 0"),

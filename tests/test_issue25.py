@@ -60,3 +60,13 @@ def test_xml_comments_state_the_command_that_was_run(tmp_path, engine, capsys):
             assert "- -" not in c
             prog, rebuilt = _argv_from_comment(c)
             assert prog == "calibration/export.py" and rebuilt == argv, path.name
+
+
+# 3. a head mass in grams is refused (the bound is the registry's constant)
+def test_protocol_export_refuses_a_mass_in_grams(tmp_path, capsys):
+    from hertz_head_drop.scenes import registry
+    m = registry.MAX_PLAUSIBLE_HEAD_MASS_KG * 1.01
+    rc = export_cli.main(["--engine", "mujoco", "--protocol", "hybrid3_50m", "--mass", f"{m:g}", "--out", str(tmp_path)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and f"--mass {m:g} kg" in err[0] and f"--mass {m / 1000:g}" in err[0]
+    assert not any(tmp_path.iterdir())
