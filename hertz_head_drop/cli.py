@@ -30,7 +30,12 @@ COMMANDS = {  # subcommand -> module with main(argv) -> exit code
 
 
 def main(argv=None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
+    """The command's exit code (a closed stdout or Ctrl-C: :func:`io.run_command`)."""
+    from hertz_head_drop import io
+    return io.run_command(_dispatch, list(sys.argv[1:] if argv is None else argv))
+
+
+def _dispatch(argv) -> int:
     if not argv or argv[0] in ("-h", "--help"):
         print(__doc__.strip())
         return 0 if argv else 2
@@ -43,8 +48,7 @@ def main(argv=None) -> int:
         print(f"hertz-head-drop: unknown command {cmd!r}; valid: {', '.join(COMMANDS)} "
               "(hertz-head-drop --help)", file=sys.stderr)
         return 2
-    from hertz_head_drop import io
-    return io.run_command(importlib.import_module(COMMANDS[cmd]).main, rest)  # Ctrl-C: one line, exit 130
+    return importlib.import_module(COMMANDS[cmd]).main(rest)
 
 
 if __name__ == "__main__":

@@ -111,16 +111,47 @@ INTERRUPTED_MSG = "interrupted; partial results removed"
 _PROVENANCE_PACKAGES = ("hertz-head-drop", "mujoco", "pybullet", "numpy", "scipy", "pandas", "matplotlib")
 
 
-def run_command(main, argv=None) -> int:
-    """``main(argv)`` as a command's exit code; Ctrl-C gives one line and exit 130 (no
-    traceback). Every output is written by rename (:func:`_atomic`), so an interrupted
-    write leaves no partial file behind."""
+# exit code when stdout is closed before the output is written (``... --json | head``): 128 + SIGPIPE,
+# what a shell reports for a command ended by a closed pipe; nothing is printed
+EXIT_BROKEN_PIPE = 141
+
+
+def _stdout_closed() -> bool:
+    """True when stdout is a pipe whose reader has gone (poll reports an error on it)."""
+    import select
     import sys
     try:
-        return int(main(argv) or 0)
+        fd = sys.__stdout__.fileno()
+        if not hasattr(select, "poll"):
+            return True
+        p = select.poll()
+        p.register(fd, select.POLLOUT)
+        return any(ev & (select.POLLERR | select.POLLHUP) for _, ev in p.poll(0))
+    except (OSError, ValueError, AttributeError):
+        return True
+
+
+def run_command(main, argv=None) -> int:
+    """``main(argv)`` as a command's exit code; Ctrl-C gives one line and exit 130 (no
+    traceback). A closed stdout (``--json | head``) ends the command quietly with
+    :data:`EXIT_BROKEN_PIPE` (stdout is pointed at /dev/null so the interpreter's final
+    flush cannot print a traceback either). Every output is written by rename
+    (:func:`_atomic`), so an interrupted write leaves no partial file behind."""
+    import sys
+    try:
+        rc = int(main(argv) or 0)
+        sys.stdout.flush()      # inside the try: a small output still in the buffer meets the closed pipe here
+        return rc
     except KeyboardInterrupt:
         print(INTERRUPTED_MSG, file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        if not _stdout_closed():    # a broken pipe of something else (a worker): not ours to hide
+            raise
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.__stdout__.fileno())
+        os.close(devnull)
+        return EXIT_BROKEN_PIPE
 
 
 def provenance(argv=None) -> dict[str, Any]:

@@ -70,3 +70,35 @@ def test_protocol_export_refuses_a_mass_in_grams(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and f"--mass {m:g} kg" in err[0] and f"--mass {m / 1000:g}" in err[0]
     assert not any(tmp_path.iterdir())
+
+
+# 4. a closed stdout (``--json | head``) ends a command quietly
+@pytest.mark.parametrize("cmd", [
+    ["{bin}", "drop", "--subject", "neonate", "--height", "0.3", "--json"],
+    ["{python}", "{root}/compare/drop.py", "--subject", "neonate", "--height", "0.3", "--json"],
+    ["{bin}", "drop", "--help"],
+    ["{bin}", "--help"],
+])
+def test_closed_stdout_ends_the_command_quietly(cmd, tmp_path):
+    import os
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+    from hertz_head_drop import io
+    exe = shutil.which("hertz-head-drop", path=str(Path(sys.executable).parent))
+    if exe is None and cmd[0] == "{bin}":
+        pytest.skip("hertz-head-drop is not installed next to this interpreter")
+    root = Path(__file__).resolve().parents[1]
+    args = [a.format(bin=exe, python=sys.executable, root=root) for a in cmd]
+    r, w = os.pipe()
+    os.close(r)                                   # the reader has gone before the first byte is written
+    try:
+        p = subprocess.run(args, stdout=w, stderr=subprocess.PIPE, text=True, cwd=tmp_path, timeout=120,
+                           env={**os.environ, "MPLBACKEND": "Agg"})
+    finally:
+        os.close(w)
+    assert "Traceback" not in p.stderr and "BrokenPipe" not in p.stderr and "Exception ignored" not in p.stderr, p.stderr
+    # our own output: EXIT_BROKEN_PIPE; argparse's own --help swallows the write error and exits 0
+    argparse_help = cmd[1:] == ["drop", "--help"]
+    assert p.returncode in ((0, io.EXIT_BROKEN_PIPE) if argparse_help else (io.EXIT_BROKEN_PIPE,)), p.returncode
