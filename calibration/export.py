@@ -44,8 +44,11 @@ from hertz_head_drop.calibration.restitution_args import (add_restitution_args, 
 DEFAULT_HEIGHTS = "0.15,0.3,2.0"
 DEFAULT_PROTOCOL_RADIUS_M = 0.08   # m; the collision sphere of a --protocol export (k is fixed, so not the law)
 DEFAULT_PROTOCOL_POISSON = 0.45    # only to record a head modulus that gives the fixed k on the protocol's surface
-_ERR_KEYS = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct")
-_SHORT = {"peak_accel_err_pct": "peak", "pulse_width_err_pct": "pulse width", "max_compression_err_pct": "compression"}
+# every error an engine's record grades (OpenSim also grades time to peak): the console lists each
+# one present, so the worst it states is the worst of the values it lists
+_ERR_KEYS = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct", "time_to_peak_err_pct")
+_SHORT = {"peak_accel_err_pct": "peak", "pulse_width_err_pct": "pulse width", "max_compression_err_pct": "compression",
+          "time_to_peak_err_pct": "time to peak"}
 
 
 def export(engine: str, subject, out_dir, timestep_s: float = 1e-4, heights_m=(0.15, 0.3, 2.0),
@@ -81,10 +84,13 @@ def headline(res: dict) -> list[str]:
         if not ach or not tgt:
             continue
         verdict = "meets the target" if tgt["met"] else "does NOT meet the target"
+        graded = [(abs(a[k]), a["height_m"], k) for a in ach for k in _ERR_KEYS if k in a]
+        w = max(graded) if graded else None
+        where = f", {_SHORT[w[2]]} at {w[1]:g} m" if w and math.isclose(w[0], tgt["worst_err_pct"], rel_tol=1e-9) else ""
         lines.append(f"{res['engine']} {label} for {res['subject']} at dt {res['timestep_s']:g} s: {verdict} "
-                     f"(worst |error| vs Hertz {tgt['worst_err_pct']:.2f} %, tolerance {tgt['tol_pct']:g} %)")
+                     f"(worst |error| vs Hertz {tgt['worst_err_pct']:.2f} %{where}, tolerance {tgt['tol_pct']:g} %)")
         for a in ach:
-            worst = max(_ERR_KEYS, key=lambda k: abs(a.get(k, 0.0)))
+            worst = max((k for k in _ERR_KEYS if k in a), key=lambda k: abs(a[k]))
             lines.append(f"  {a['height_m']:>5g} m: worst {_SHORT[worst]} {a[worst]:+.2f} %   ("
                          + ", ".join(f"{_SHORT[k]} {a[k]:+.2f} %" for k in _ERR_KEYS if k in a) + ")")
     if res.get("single_height_note"):

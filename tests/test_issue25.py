@@ -26,11 +26,14 @@ def test_api_export_refusal_names_the_argument_not_a_flag(tmp_path, engine, exis
 
 # 2. an XML comment states the command by its options, and they rebuild the command line
 def _xml_comments(path):
-    import xml.etree.ElementTree as ET
-    text = path.read_text()
-    root = ET.fromstring(f"<wrap>{text.split('?>', 1)[-1]}</wrap>",
-                         parser=ET.XMLParser(target=ET.TreeBuilder(insert_comments=True)))
-    return [el.text for el in root.iter() if el.tag is ET.Comment]
+    """Every comment of an XML file, read by a real XML parser (expat without namespace
+    processing: OpenSim's element names contain '::'); a '--' inside a comment fails here."""
+    import xml.parsers.expat
+    found = []
+    parser = xml.parsers.expat.ParserCreate()
+    parser.CommentHandler = found.append
+    parser.Parse(path.read_bytes(), True)
+    return found
 
 
 def _argv_from_comment(comment):
@@ -102,3 +105,58 @@ def test_closed_stdout_ends_the_command_quietly(cmd, tmp_path):
     # our own output: EXIT_BROKEN_PIPE; argparse's own --help swallows the write error and exits 0
     argparse_help = cmd[1:] == ["drop", "--help"]
     assert p.returncode in ((0, io.EXIT_BROKEN_PIPE) if argparse_help else (io.EXIT_BROKEN_PIPE,)), p.returncode
+
+
+# 5. the OpenSim export: the console's worst is the worst of the values it lists; the .osim says
+#    what it is tuned for
+def _listed_errors(console: str) -> list[float]:
+    import re
+    vals = []
+    for line in console.splitlines():
+        if line.startswith("  ") and " m: worst " in line:
+            inner = line.split("(", 1)[1].rsplit(")", 1)[0]
+            vals += [abs(float(v)) for v in re.findall(r"([+-]\d+\.\d+) %", inner)]
+    return vals
+
+
+def test_opensim_export_worst_is_the_worst_listed_and_osim_says_what_it_is_tuned_for(tmp_path, capsys):
+    import math
+    import re
+    pytest.importorskip("opensim")
+    from hertz_head_drop.scenes import registry
+    assert export_cli.main(["--engine", "opensim", "--subject", "9mo", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    rec = json.loads((tmp_path / "opensim_P14M.json").read_text())
+    stated = float(re.search(r"worst \|error\| vs Hertz (\d+\.\d+) %", out).group(1))
+    listed = _listed_errors(out)
+    assert len(listed) == 4 * len(rec["heights_m"])                   # peak, pulse, compression, time to peak
+    assert stated == pytest.approx(max(listed), abs=0.006)             # both printed to 2 decimals
+    assert rec["meets_target"]["worst_err_pct"] == pytest.approx(
+        max(abs(v) for a in rec["achieved"] for k, v in a.items() if k.endswith("_err_pct")))
+    osim = (tmp_path / "opensim_P14M_drop.osim").read_text()
+    comments = _xml_comments(tmp_path / "opensim_P14M_drop.osim")
+    tuned = next(c for c in comments if "hertz-head-drop" in c)
+    v0 = registry.drop("9mo", "aluminium", rec["heights_m"][0]).v0_mps
+    assert f"v0 = {v0:.4g} m/s" in tuned and f"from {rec['heights_m'][0]:g} m" in tuned
+    assert "elastic, restitution 1" in tuned and osim.startswith("<?xml")
+    assert math.isclose(float(re.search(r"reference (\S+) %", tuned).group(1)), rec["meets_target"]["worst_err_pct"],
+                        rel_tol=1e-2)
+
+
+def test_opensim_dissipative_osim_states_the_speed_dependent_restitution(tmp_path, capsys):
+    import re
+    pytest.importorskip("opensim")
+    assert export_cli.main(["--engine", "opensim", "--subject", "9mo", "--restitution", "0.75",
+                            "--out", str(tmp_path)]) in (0, 1)
+    capsys.readouterr()
+    rec = json.loads((tmp_path / "opensim_P14M.json").read_text())
+    for name in ("opensim_P14M_drop.osim", "opensim_P14M_force.xml"):
+        text = next(c for c in _xml_comments(tmp_path / name) if "hertz-head-drop" in c)
+        assert "constant c gives a restitution that depends on the impact speed" in text
+        es = [float(v) for v in re.findall(r"(\d\.\d{3}) at \d", text)]
+        assert es == [round(a["rebound_velocity_ratio"], 3) for a in rec["achieved"]]
+        assert max(es) - min(es) > 0.1                                   # 0.806 at 0.15 m to 0.539 at 2 m
+    # the written model still loads and re-simulates (the comment does not break OpenSim's reader)
+    from hertz_head_drop.engines.opensim.export import load_model
+    assert load_model(tmp_path / "opensim_P14M_drop.osim")[1]["dissipation"] == pytest.approx(
+        rec["engine_parameters"]["dissipation"])

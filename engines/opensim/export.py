@@ -19,15 +19,16 @@ import opensim as osim
 from hertz_head_drop.engines.base import GAP_M, Trajectory
 from hertz_head_drop.engines.opensim.drop import (COORD, FORCE, STIFFNESS_FACTOR, OpensimEngine, build_model,
                                                   model_xml, opensim_version)
-from hertz_head_drop.engines.export_text import file_stem, refuse_overwrite
+from hertz_head_drop.engines.export_text import file_stem, refuse_overwrite, xml_comment
 from hertz_head_drop.engines.opensim.fit import TOL_PCT, TOL_RESTITUTION, achieved, meets, tuned, worst
-from hertz_head_drop.io import provenance, write_text
+from hertz_head_drop.io import provenance, provenance_line, write_text
 from hertz_head_drop.scenes import DropScene, registry
 
 
-def write_osim(path: Path, scene, engine: OpensimEngine) -> str:
+def write_osim(path: Path, scene, engine: OpensimEngine, comment: str = "") -> str:
     """The drop model of ``scene`` with ``engine``'s contact as an .osim file; the slider's
-    default value and speed are the drop's start (GAP_M above the plane, touching at v0)."""
+    default value and speed are the drop's start (GAP_M above the plane, touching at v0).
+    ``comment``: an XML comment placed after the XML declaration."""
     p = engine.params(scene)
     model = build_model(scene.mass_kg, scene.head.radius_m, p["contact_modulus_Pa"], scene.gravity_mps2,
                         engine.c, name=f"hertz_drop_{scene.head.name}")
@@ -38,8 +39,43 @@ def write_osim(path: Path, scene, engine: OpensimEngine) -> str:
     coord.setRangeMin(-10.0)
     coord.setRangeMax(10.0)
     text = model_xml(model)
+    if comment:
+        decl, nl, rest = text.partition("\n") if text.startswith("<?xml") else ("", "", text)
+        text = decl + nl + f"<!-- {xml_comment(comment)} -->\n" + rest
     write_text(Path(path), text)
     return text
+
+
+def worst_at(rows) -> tuple[float, str, float]:
+    """(|error| %, metric, height m) of the worst graded error in ``rows`` (fit.worst's value)."""
+    return max((abs(v), k.replace("_err_pct", "").replace("_", " "), r["height_m"])
+               for r in rows for k, v in r.items() if k.endswith("_err_pct"))
+
+
+def start_note(scenes) -> str:
+    """The impact the exported .osim starts (the first tuned height's speed), said in its comment."""
+    s0 = scenes[0]
+    v_start = math.sqrt(s0.v0_mps ** 2 - 2 * s0.gravity_mps2 * GAP_M)
+    start = (f"The .osim model starts the drop from {s0.drop_height_m:g} m, the first tuned height: the slider's "
+             f"default value is R + {GAP_M * 1e3:g} mm and its default speed -{v_start:.4g} m/s, so the head touches "
+             f"the plane at the impact speed v0 = {s0.v0_mps:.4g} m/s; set the default speed for another drop.")
+    return start
+
+
+def dissipation_note(c_file, restitution, damping_formula, c_height_m=None, rows=None, scenes=None) -> str:
+    """Elastic, or the file's constant c and the speed-dependent restitution it gives (``rows``:
+    :func:`fit.achieved` of the file's force at ``scenes``)."""
+    if restitution is None:
+        return "Dissipation 0: elastic, restitution 1 at every impact speed."
+    text = (f"Dissipation c = {c_file:.6g} s/m (alpha = 1.5 c = {1.5 * c_file:.6g} s/m): the c for restitution "
+            f"{restitution:g} ({damping_formula}) at the median tuned height"
+            + (f" ({c_height_m:g} m)" if c_height_m is not None else "") + ". Hunt-Crossley with a constant c gives "
+            "a restitution that depends on the impact speed (alpha v0 sets it)")
+    if rows and scenes:
+        text += ": this file gives e = " + "; ".join(
+            f"{r['rebound_velocity_ratio']:.3f} at {s.drop_height_m:g} m (v0 {s.v0_mps:.3g} m/s)"
+            for r, s in zip(rows, scenes))
+    return text + "."
 
 
 def force_element(osim_text: str) -> str:
@@ -116,7 +152,17 @@ def export(subject, timestep_s: float, heights_m: Sequence[float], out_dir, surf
                         samples_per_pulse=tuned_eng.samples_per_pulse)
     rows = achieved(eng, scenes, restitution, damping_formula)   # what the written file gives, per height
     ok = meets(rows)
-    text = write_osim(paths["osim"], s0, eng)
+    prov = provenance(argv)
+    start = start_note(scenes)
+    c_height = next(s.drop_height_m for s in scenes if tuned_eng.dissipation_c(s, k) == c_file)
+    diss = dissipation_note(c_file, restitution, damping_formula, c_height, rows, scenes)
+    w, metric, wh = worst_at(rows)
+    graded = (f"worst |error| vs the reference {w:.3g} % ({metric} at {wh:g} m) over "
+              f"{', '.join(f'{h:g}' for h in heights)} m ({'meets' if ok else 'does NOT meet'} the {TOL_PCT:g} % target)")
+    text = write_osim(paths["osim"], s0, eng,
+                      comment=f"hertz-head-drop: {name} on {s0.surface.name}, OpenSim HuntCrossleyForce with the "
+                              f"Hertz k = {k:.6g} N/m^1.5 for a {s0.head.radius_m:g} m sphere; {graded}. {start} "
+                              f"{diss} {provenance_line(prov, xml_comment=True)}")
     p = eng.params(s0)
     record: dict[str, Any] = {
         "engine": "opensim", "engine_version": opensim_version(), "subject": name, "surface": s0.surface.name,
@@ -145,13 +191,12 @@ def export(subject, timestep_s: float, heights_m: Sequence[float], out_dir, surf
             "alpha_in_file_s_per_m": 1.5 * c_file,
             "c_per_height": [{"height_m": s.drop_height_m, "c": tuned_eng.dissipation_c(s, k)} for s in scenes]},
         "settings_tried": params["settings_tried"],
-        "provenance": provenance(argv),
+        "provenance": prov,
+        "tuned_for": f"{start} {diss}",
         "files": {k2: str(v) for k2, v in paths.items()},
     }
-    write_text(paths["force_xml"], f"<!-- hertz-head-drop: {name} on {s0.surface.name}, k = "
-               f"{k:.6g} N/m^1.5 for a {s0.head.radius_m:g} m sphere; worst error vs the reference "
-               f"{worst(rows):.3g} % at {', '.join(f'{h:g}' for h in heights)} m "
-               f"({'meets' if ok else 'does NOT meet'} the {TOL_PCT:g} % target) -->\n"
-               + force_element(text) + "\n")
+    write_text(paths["force_xml"], "<!-- " + xml_comment(
+               f"hertz-head-drop: {name} on {s0.surface.name}, k = {k:.6g} N/m^1.5 for a {s0.head.radius_m:g} m "
+               f"sphere; {graded}. {diss}") + " -->\n" + force_element(text) + "\n")
     write_text(paths["json"], json.dumps(record, indent=2, default=float) + "\n")
     return record
