@@ -316,7 +316,7 @@ def readme_block(readme_text: str) -> str:
 
 def main(argv=None) -> int:
     import argparse
-    ap = argparse.ArgumentParser(prog="bad_inputs.py", description=__doc__, allow_abbrev=False,
+    ap = argparse.ArgumentParser(description=__doc__, allow_abbrev=False,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--write-readme", action="store_true",
                     help="write the table into README.md between its bad-inputs markers instead of printing it")

@@ -10,11 +10,9 @@ paper's Eq. 1 (Hertz engine only; default: gravity on, as in a real drop).
 Tuned engines (mujoco, pybullet) are first calibrated to the scene's Hertz law at the
 given timestep, over the same heights as the report's row for that subject and surface
 (``--calibrate-heights`` chooses others); the output names the calibration and gives the
-Hertz value and the error of every metric. Heights above the plausible limit (3 m) are
-refused unless ``--allow-high``; compression past Hertz's small-strain range (10 % of
-the radius) is warned about.
-
-given timestep.
+Hertz value and the error of every metric. Heights above the plausible limit
+(MAX_PLAUSIBLE_HEIGHT m) are refused unless ``--allow-high``; compression past Hertz's
+small-strain range (SMALL_STRAIN % of the radius) is warned about.
 
 ``--restitution E [--damping-formula exact|hunt_crossley|lankarani_nikravesh|flores]``
 makes the reference the dissipative Hunt–Crossley law F = k x^1.5 (1 + alpha xdot)
@@ -70,8 +68,14 @@ def _warn(msg: str, out: dict) -> None:
     print(f"warning: {msg}", file=sys.stderr)
 
 
+def description() -> str:
+    """The module docstring with the limits the code uses (registry constants, not copies)."""
+    return (__doc__.replace("MAX_PLAUSIBLE_HEIGHT", f"{registry.MAX_PLAUSIBLE_HEIGHT_M:g}")
+            .replace("SMALL_STRAIN", f"{registry.SMALL_STRAIN_LIMIT * 100:g}"))
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=description(), formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--engine", default="hertz", type=str.lower, choices=engines.run_names(),
                     help="hertz (exact reference, default) or a tuned engine")
     add_head_options(ap)

@@ -1,6 +1,6 @@
 """Run everything available and write the results.
 
-    python compare/run_all.py [--out DIR] [--quick] [--engines hertz,mujoco,pybullet] [--subjects ...]
+    python compare/run_all.py [--out DIR] [--quick] [--engines NAME,...] [--subjects ...]
                               [--restitution E [--damping-formula F]] [--verbose]
 
 Writes (atomically) ``summary.csv`` (tidy: case, engine, metric, value, reference,
@@ -36,7 +36,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="results", type=Path, help="output directory (default: results/)")
     ap.add_argument("--quick", action="store_true", help="a reduced set for a first look")
-    ap.add_argument("--engines", default=None, help="comma list (default: all available: hertz,mujoco,pybullet)")
+    from hertz_head_drop.compare import engine_runs
+    ap.add_argument("--engines", default=None,
+                    help=f"comma list (default: every run whose simulator is installed, here "
+                         f"{','.join(engine_runs.available())}; valid: {','.join(engines.run_names())})")
     ap.add_argument("--subjects", default=None, help="comma list of subjects for the engine runs")
     ap.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
     add_restitution_args(ap)

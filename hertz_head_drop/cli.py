@@ -48,7 +48,14 @@ def _dispatch(argv) -> int:
         print(f"hertz-head-drop: unknown command {cmd!r}; valid: {', '.join(COMMANDS)} "
               "(hertz-head-drop --help)", file=sys.stderr)
         return 2
-    return importlib.import_module(COMMANDS[cmd]).main(rest)
+    # the subcommand runs as its own program "hertz-head-drop CMD": argparse names it so in its
+    # usage and error lines (prog is the basename of sys.argv[0]) and the provenance records it
+    saved = sys.argv
+    sys.argv = [f"hertz-head-drop {cmd}", *rest]
+    try:
+        return importlib.import_module(COMMANDS[cmd]).main(rest)
+    finally:
+        sys.argv = saved
 
 
 if __name__ == "__main__":

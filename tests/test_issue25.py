@@ -160,3 +160,37 @@ def test_opensim_dissipative_osim_states_the_speed_dependent_restitution(tmp_pat
     from hertz_head_drop.engines.opensim.export import load_model
     assert load_model(tmp_path / "opensim_P14M_drop.osim")[1]["dissipation"] == pytest.approx(
         rec["engine_parameters"]["dissipation"])
+
+
+# 6. help texts say what the code does
+def _help(argv, capsys) -> str:
+    from hertz_head_drop import cli
+    with pytest.raises(SystemExit) as e:
+        cli.main(argv)
+    assert e.value.code == 0
+    return capsys.readouterr().out
+
+
+def test_drop_help_states_the_limits_the_code_uses(capsys):
+    from hertz_head_drop.scenes import registry
+    text = " ".join(_help(["drop", "--help"], capsys).split())
+    assert f"small-strain range ({registry.SMALL_STRAIN_LIMIT * 100:g} % of the radius)" in text
+    assert f"plausible limit ({registry.MAX_PLAUSIBLE_HEIGHT_M:g} m)" in text
+    # the strain warning really fires past that fraction (and the help's number is that one)
+    m = registry.SMALL_STRAIN_LIMIT
+    assert registry.strain_note(m * 1.01 * 0.05, 0.05) and not registry.strain_note(m * 0.99 * 0.05, 0.05)
+    assert not any(ln.strip() == "given timestep." for ln in _help(["drop", "--help"], capsys).splitlines())
+
+
+def test_run_all_help_lists_the_default_engines_the_run_uses(capsys):
+    from hertz_head_drop.compare import engine_runs
+    text = " ".join(_help(["run-all", "--help"], capsys).split())
+    assert f"here {','.join(engine_runs.available())};" in text
+    assert "all available: hertz,mujoco,pybullet)" not in text
+
+
+@pytest.mark.parametrize("cmd", ["drop", "run-all", "export", "check-model", "sweep", "bench", "bad-inputs"])
+def test_usage_names_the_subcommand(cmd, capsys):
+    from hertz_head_drop import cli
+    assert cmd in cli.COMMANDS
+    assert _help([cmd, "--help"], capsys).startswith(f"usage: hertz-head-drop {cmd} ")
