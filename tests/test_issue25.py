@@ -194,3 +194,22 @@ def test_usage_names_the_subcommand(cmd, capsys):
     from hertz_head_drop import cli
     assert cmd in cli.COMMANDS
     assert _help([cmd, "--help"], capsys).startswith(f"usage: hertz-head-drop {cmd} ")
+
+
+# 7. a protocol's source is a document a reader can find
+def test_protocol_sources_cite_documents_not_the_tracker_or_a_machine_path():
+    import csv
+    import re
+    from hertz_head_drop.scenes.registry import data_file
+    with open(data_file("protocols.csv"), newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert rows
+    for r in rows:
+        for col, v in r.items():
+            if not (col.endswith("_source") or col == "note"):
+                continue
+            assert not re.search(r"\bissue\b", v, re.I), (r["name"], col, v)
+            assert not v.strip().startswith("/"), (r["name"], col, v)
+            assert not re.search(r"(^|[\s,(])/(work|home|tmp|Users)/", v), (r["name"], col, v)
+    cfr = [r for r in rows if r["regulation"].startswith("49 CFR")]
+    assert cfr and all("not verified against the CFR text" in r["cfc_source"] for r in cfr)
