@@ -27,6 +27,7 @@ import argparse
 import json
 import math
 import sys
+import warnings
 from pathlib import Path
 
 if __package__ in (None, ""):
@@ -35,6 +36,7 @@ if __package__ in (None, ""):
 from hertz_head_drop.calibration.params_file import exporting_engines  # noqa: E402
 from hertz_head_drop import io  # noqa: E402
 from hertz_head_drop.engines import TimestepTooCoarseError  # noqa: E402
+from hertz_head_drop.engines.hertz.dissipative import DampingFormulaWarning  # noqa: E402
 from hertz_head_drop.engines.export_text import ExportExistsError  # noqa: E402
 from hertz_head_drop.scenes import EngineSettings, SceneError, registry  # noqa: E402
 from hertz_head_drop.scenes.options import add_head_options, parse_heights, scene_from_args  # noqa: E402
@@ -64,13 +66,19 @@ def export(engine: str, subject, out_dir, timestep_s: float = 1e-4, heights_m=(0
     ``damping_formula``."""
     from hertz_head_drop import engines
     from hertz_head_drop.engines.base import require_resolution
+    from hertz_head_drop.engines.hertz.dissipative import DampingFormulaWarning, formula_note
     from hertz_head_drop.scenes import DropScene
+    scenes = []
     for h in heights_m:   # a contact tuned where the pulse is not resolved would be a timestep artefact
         sc = (subject.with_(height_m=float(h), contact_velocity_mps=None) if isinstance(subject, DropScene)
               else registry.drop(subject, "aluminium", float(h)))
         require_resolution(sc.with_settings(timestep_s=float(timestep_s)), f"export {engine}")
+        scenes.append(sc)
     diss = {} if restitution is None or restitution == 1.0 else {"restitution": float(restitution),
                                                                  "damping_formula": damping_formula}
+    note = formula_note(scenes, restitution, damping_formula) if diss else None
+    if note:   # a published closed form: the contact is tuned to another e than the one asked
+        warnings.warn(note, DampingFormulaWarning, stacklevel=2)
     return engines.backend(engine).export(subject, timestep_s, heights_m, out_dir, max_evaluations=max_evaluations,
                                           force=force, argv=argv, **diss)
 
@@ -129,9 +137,12 @@ def main(argv=None) -> int:
             heights = parse_heights(a.heights or DEFAULT_HEIGHTS, a.allow_high, "--heights")
             scene, proto_rec = scene_from_args(a, heights[0], EngineSettings(timestep_s=a.timestep)), None
         out = io.check_writable(a.out)
-        res = export(a.engine, scene, out, timestep_s=a.timestep, heights_m=heights,
-                     max_evaluations=a.max_evaluations, force=a.force, argv=["calibration/export.py", *(argv or sys.argv[1:])],
-                     **dissipation_kwargs(a))
+        _formula_warning(a, scene, heights)
+        with warnings.catch_warnings():   # said above in the command's words (--damping-formula exact)
+            warnings.simplefilter("ignore", DampingFormulaWarning)
+            res = export(a.engine, scene, out, timestep_s=a.timestep, heights_m=heights,
+                         max_evaluations=a.max_evaluations, force=a.force,
+                         argv=["calibration/export.py", *(argv or sys.argv[1:])], **dissipation_kwargs(a))
         if proto_rec is not None:  # the JSON says which protocol and corridor the k is for
             res["protocol"] = proto_rec
             if res.get("files", {}).get("json"):
@@ -193,6 +204,17 @@ def protocol_scene(a):
            "k_rule": "the corridor's middle" if len(rows) == 1 else "geometric mean of each height's corridor-middle k",
            "radius_m": radius, "E_star_Pa": e_star, "per_height": rows, "subject": a.subject}
     return scene, heights, rec
+
+
+def _formula_warning(a, scene, heights) -> None:
+    """One stderr line when --damping-formula is a closed form whose achieved e is not --restitution."""
+    from hertz_head_drop.engines.hertz.dissipative import formula_note
+    diss = dissipation_kwargs(a)
+    if diss:
+        scenes = [scene.with_(height_m=float(h), contact_velocity_mps=None) for h in heights]
+        note = formula_note(scenes, diss["restitution"], diss["damping_formula"], fix="--damping-formula exact")
+        if note:
+            print(f"warning: {note}", file=sys.stderr)
 
 
 def _strain_warnings(res: dict, scene) -> None:

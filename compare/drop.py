@@ -39,6 +39,7 @@ from hertz_head_drop import engines, io  # noqa: E402
 from hertz_head_drop.calibration import params_file  # noqa: E402
 from hertz_head_drop.engines import EngineError, TimestepTooCoarseError  # noqa: E402
 from hertz_head_drop.engines.hertz import HertzEngine  # noqa: E402
+from hertz_head_drop.engines.hertz.dissipative import formula_note  # noqa: E402
 from hertz_head_drop.scenes import DropScene, EngineSettings, SceneError, registry  # noqa: E402
 from hertz_head_drop.scenes.options import add_head_options, parse_heights, scene_from_args  # noqa: E402
 from hertz_head_drop.calibration.restitution_args import (add_restitution_args, check_restitution_args,  # noqa: E402
@@ -141,6 +142,11 @@ def main(argv=None) -> int:
                 if not (min(hs) <= scene.drop_height_m <= max(hs)):
                     _warn(f"height {scene.drop_height_m:g} m lies outside the calibration heights", out)
             tr = engine.simulate(scene)
+        if diss:   # a published closed form gives another e than the one asked: say so, with the fix
+            note = formula_note(members if a.engine != "hertz" and a.params is None else [scene],
+                                diss["restitution"], diss["damping_formula"], fix="--damping-formula exact")
+            if note:
+                _warn(note, out)
     except TimestepTooCoarseError as e:
         print(f"error: {e.for_command_line()}", file=sys.stderr)
         return 2

@@ -89,6 +89,12 @@ def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: b
     if workers < 1:
         raise ValueError(f"run_all: workers = {workers}; use workers >= 1")
     diss = engine_runs.dissipation(restitution, damping_formula)
+    if diss:   # a published closed form: the engines are tuned to another e than the one asked
+        import warnings
+        from hertz_head_drop.engines.hertz.dissipative import DampingFormulaWarning, formula_note
+        note = formula_note(engine_runs.select_scenarios(quick, subjects), diss["restitution"], diss["damping_formula"])
+        if note:
+            warnings.warn(note, DampingFormulaWarning, stacklevel=2)
     with io.recording() as written:
         status = _run(out, quick, engines, subjects, progress, workers, diss)
         files = sorted({str(p.relative_to(out)) for p in written if p.is_relative_to(out)})

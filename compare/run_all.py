@@ -67,9 +67,21 @@ def main(argv=None) -> int:
     except io.OutputNotWritable as e:
         print(f"run_all: error: {e}", file=sys.stderr)
         return 2
+    diss = dissipation_kwargs(args)
+    if diss:   # a published closed form gives another e than the one asked: say so, with the fix
+        from hertz_head_drop.compare import engine_runs
+        from hertz_head_drop.engines.hertz.dissipative import formula_note
+        note = formula_note(engine_runs.select_scenarios(args.quick, subjects), diss["restitution"],
+                            diss["damping_formula"], fix="--damping-formula exact")
+        if note:
+            print(f"run_all: warning: {note}", file=sys.stderr)
     t0 = time.perf_counter()
-    status = run(out, quick=args.quick, engines=engine_list, subjects=subjects, progress=not args.no_progress,
-                 workers=args.workers, **dissipation_kwargs(args))
+    import warnings
+    from hertz_head_drop.engines.hertz.dissipative import DampingFormulaWarning
+    with warnings.catch_warnings():   # said above in the command's words
+        warnings.simplefilter("ignore", DampingFormulaWarning)
+        status = run(out, quick=args.quick, engines=engine_list, subjects=subjects, progress=not args.no_progress,
+                     workers=args.workers, **dissipation_kwargs(args))
     failed = [s for s in status["steps"] if s["status"] != "ok"]
     print(f"\nresults in {out}/ ({time.perf_counter() - t0:.1f} s): report.html, report.md, summary.csv, figures/")
     if status.get("console_summary") is not None:

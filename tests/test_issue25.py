@@ -213,3 +213,63 @@ def test_protocol_sources_cite_documents_not_the_tracker_or_a_machine_path():
             assert not re.search(r"(^|[\s,(])/(work|home|tmp|Users)/", v), (r["name"], col, v)
     cfr = [r for r in rows if r["regulation"].startswith("49 CFR")]
     assert cfr and all("not verified against the CFR text" in r["cfc_source"] for r in cfr)
+
+
+# 8. a published damping formula that misses the asked e is warned about (and exact is not)
+def _achieved_e(subject, surface, h, e, formula):
+    from hertz_head_drop.engines.hertz.dissipative import DissipativeHertzEngine
+    from hertz_head_drop.scenes import registry
+    return DissipativeHertzEngine(restitution=e, damping_formula=formula).impact(
+        registry.drop(subject, surface, h)).restitution
+
+
+@pytest.mark.parametrize("formula", ["hunt_crossley", "lankarani_nikravesh", "exact"])
+def test_drop_warns_when_the_damping_formula_misses_the_asked_restitution(formula, capsys):
+    from hertz_head_drop.compare import drop
+    assert drop.main(["--subject", "aprica", "--surface", "steel", "--height", "0.376", "--restitution", "0.5",
+                      "--damping-formula", formula, "--json"]) == 0
+    cap = capsys.readouterr()
+    got = json.loads(cap.out)["coefficient_of_restitution"]
+    lines = [ln for ln in cap.err.splitlines() if "damping formula" in ln]
+    if formula == "exact":
+        assert got == pytest.approx(0.5, abs=1e-9) and not lines
+        return
+    want = _achieved_e("aprica", "steel", 0.376, 0.5, formula)        # 0.655 (HC), 0.719 (LN)
+    assert abs(want - 0.5) > 0.1 and got == pytest.approx(want)
+    assert len(lines) == 1 and f"e = {want:.3f} at 0.376 m" in lines[0]
+    assert "--damping-formula exact gives e = 0.5" in lines[0] and lines[0].startswith("warning: ")
+
+
+@pytest.mark.parametrize("formula", ["hunt_crossley", "exact"])
+def test_api_export_warns_for_a_closed_form_damping_formula(formula, tmp_path):
+    import warnings
+    pytest.importorskip("opensim")
+    from hertz_head_drop.engines.hertz.dissipative import DampingFormulaWarning
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        hhd.export("opensim", "aprica", tmp_path, heights_m=(0.3,), restitution=0.5, damping_formula=formula)
+    ours = [w for w in caught if issubclass(w.category, DampingFormulaWarning)]
+    if formula == "exact":
+        assert not ours
+        return
+    want = _achieved_e("aprica", "aluminium", 0.3, 0.5, formula)
+    assert len(ours) == 1
+    msg = str(ours[0].message)
+    assert f"e = {want:.3f} at 0.3 m" in msg and "damping_formula='exact' gives e = 0.5" in msg and "--" not in msg
+
+
+@pytest.mark.parametrize("formula", ["hunt_crossley", "exact"])
+def test_export_and_run_all_commands_warn_for_a_closed_form(formula, tmp_path, capsys, monkeypatch):
+    pytest.importorskip("opensim")
+    from hertz_head_drop.compare import run_all
+    rc = export_cli.main(["--engine", "opensim", "--subject", "aprica", "--heights", "0.3", "--restitution", "0.5",
+                          "--damping-formula", formula, "--out", str(tmp_path / "e")])
+    err = capsys.readouterr().err
+    assert rc in (0, 1)
+    assert ("warning: damping formula hunt_crossley gives restitution e = " in err) == (formula != "exact")
+    assert "damping_formula='exact'" not in err and "DampingFormulaWarning" not in err
+    monkeypatch.setattr(run_all, "run", lambda *a, **k: {"steps": []})   # the warning comes before any work
+    assert run_all.main(["--quick", "--restitution", "0.5", "--damping-formula", formula,
+                         "--out", str(tmp_path / "r")]) == 0
+    err = capsys.readouterr().err
+    assert ("run_all: warning: damping formula hunt_crossley gives restitution e = " in err) == (formula != "exact")

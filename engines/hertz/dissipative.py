@@ -290,3 +290,36 @@ def dissipation_record(imp: DissipativeImpact, requested: float | None, formula:
             "damping_formula": formula, "damping_alpha_s_per_m": imp.alpha_s_per_m,
             "residual_compression_mm": imp.x_sep_m * 1e3, "contact_ends_by": imp.ends_by,
             "dissipated_energy_J": imp.dissipated_J}
+
+
+class DampingFormulaWarning(UserWarning):
+    """A published damping formula gives another restitution than the one asked for."""
+
+
+def formula_restitutions(scenes, restitution: float, formula: str) -> list[tuple[DropScene, float]]:
+    """(scene, achieved e) of the reference with gravity during contact (as every engine is tuned
+    against) when ``formula``'s alpha is used for the asked ``restitution``."""
+    out = []
+    for s in scenes:
+        m, k, v0, g = s.mass_kg, s.stiffness_N_per_m1p5, s.v0_mps, s.gravity_mps2
+        out.append((s, restitution_of(m, k, v0, alpha_for(m, k, v0, restitution, formula, g), g)))
+    return out
+
+
+def formula_note(scenes, restitution: float | None, formula: str, fix: str = "damping_formula='exact'") -> str | None:
+    """One line when ``formula`` (a published closed form) gives another e than the asked
+    ``restitution`` on ``scenes`` (measured against the dissipative reference), naming ``fix``
+    (the API's ``damping_formula='exact'``; a command passes ``--damping-formula exact``);
+    None for ``exact``, an elastic run, or when the achieved e rounds to the asked one."""
+    if restitution is None or float(restitution) == 1.0 or formula == "exact":
+        return None
+    got = formula_restitutions(list(scenes), float(restitution), formula)
+    if not got or all(round(e, 3) == round(float(restitution), 3) for _, e in got):
+        return None
+    if len(got) <= 4:
+        where = ", ".join(f"{e:.3f} at {s.drop_height_m:g} m" for s, e in got)
+    else:
+        es = [e for _, e in got]
+        where = f"{min(es):.3f} to {max(es):.3f} over {len(got)} drops"
+    return (f"damping formula {formula} gives restitution e = {where} (measured against the dissipative "
+            f"Hunt-Crossley reference), not the {float(restitution):g} asked; {fix} gives e = {float(restitution):g}")
