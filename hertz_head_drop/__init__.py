@@ -25,7 +25,7 @@ if (_CHECKOUT / "pyproject.toml").is_file() and (_CHECKOUT / "scenes" / "__init_
     __path__.append(str(_CHECKOUT))
 
 _API = ("drop_scene", "hertz", "simulate", "calibrate", "export", "check_model", "run_all", "metrics", "example_model",
-        "DropResult", "Calibration", "DropScene", "Head", "Surface", "EngineSettings")
+        "DropResult", "Calibration", "CalibrationRangeWarning", "DropScene", "Head", "Surface", "EngineSettings")
 
 
 def __getattr__(name: str):  # the API is imported on first use: importing a subpackage stays cheap

@@ -26,7 +26,7 @@ from hertz_head_drop.engines.metrics import metrics
 from hertz_head_drop.scenes import DropScene, EngineSettings, Head, Surface, registry
 
 __all__ = ["drop_scene", "hertz", "simulate", "calibrate", "export", "check_model", "run_all", "metrics", "example_model",
-           "DropResult", "Calibration", "DropScene", "Head", "Surface", "EngineSettings"]
+           "DropResult", "Calibration", "CalibrationRangeWarning", "DropScene", "Head", "Surface", "EngineSettings"]
 
 
 @dataclass(frozen=True)
@@ -46,6 +46,10 @@ class DropResult:
     engine: str
 
 
+class CalibrationRangeWarning(UserWarning):
+    """A calibration is used at a drop height outside the heights it was tuned over."""
+
+
 @dataclass
 class Calibration:
     """An engine's contact tuned to the Hertz law of a group of scenes.
@@ -56,15 +60,36 @@ class Calibration:
     engine : the tuned :class:`engines.base.Engine`.
     params : the tuned parameters by the engine's own names, with ``converged`` and the
         worst error against Hertz over the tuned heights (``worst_err_pct``).
+    heights_m : the drop heights (m) it was tuned over; ``worst_err_pct`` holds only there,
+        and :meth:`simulate` warns (:class:`CalibrationRangeWarning`) outside their range.
     """
 
     engine_name: str
     engine: Engine
     params: dict[str, Any] = field(default_factory=dict)
+    heights_m: tuple[float, ...] = ()
 
     def simulate(self, scene: DropScene) -> DropResult:
+        note = self.height_note(scene)
+        if note:
+            import warnings
+            warnings.warn(note, CalibrationRangeWarning, stacklevel=2)
         tr = self.engine.simulate(scene)
         return DropResult(tr, metrics(tr), self.engine_name)
+
+    def height_note(self, scene: DropScene) -> str | None:
+        """Why ``scene``'s drop height lies outside :attr:`heights_m` (one line), or None."""
+        if not self.heights_m:
+            return None
+        h, lo, hi = float(scene.drop_height_m), min(self.heights_m), max(self.heights_m)
+        if lo * (1 - 1e-9) <= h <= hi * (1 + 1e-9):
+            return None
+        where = f"{lo:g} m only" if len(set(self.heights_m)) == 1 else f"{lo:g}-{hi:g} m"
+        drift = getattr(engines.backend(self.engine_name), "single_height_note", "") if len(set(self.heights_m)) == 1 else ""
+        return (f"{self.engine_name}: drop height {h:g} m lies outside the calibrated heights ({where}); "
+                f"worst_err_pct {self.params.get('worst_err_pct', float('nan')):.3g} holds only there"
+                + (f" ({drift})" if drift else "")
+                + f": calibrate over heights including {h:g} m, e.g. hhd.calibrate([scene_at_{lo:g}m, scene_at_{h:g}m])")
 
 
 def drop_scene(subject: str, surface: str = "aluminium", height_m: float = 0.30, timestep_s: float = 1e-4,
@@ -98,5 +123,5 @@ def calibrate(scenes: DropScene | Sequence[DropScene], engine: str = "mujoco",
         raise ValueError("calibrate: give at least one scene")
     dt = float(timestep_s if timestep_s is not None else group[0].settings.timestep_s)
     eng, params = engines.backend(engine).tune(engine, group, dt)
-    return Calibration(engine, eng, params)
+    return Calibration(engine, eng, params, tuple(sorted({float(s.drop_height_m) for s in group})))
 

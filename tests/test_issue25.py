@@ -273,3 +273,25 @@ def test_export_and_run_all_commands_warn_for_a_closed_form(formula, tmp_path, c
                          "--out", str(tmp_path / "r")]) == 0
     err = capsys.readouterr().err
     assert ("run_all: warning: damping formula hunt_crossley gives restitution e = " in err) == (formula != "exact")
+
+
+# 9. a calibration used outside its heights warns, and carries the heights it was tuned over
+def test_api_calibration_carries_its_heights_and_warns_outside_them():
+    import warnings
+    pytest.importorskip("mujoco")
+    at = {h: hhd.drop_scene("9mo", "aluminium", height_m=h) for h in (0.15, 0.3, 2.0)}
+    cal = hhd.calibrate(at[0.3], engine="mujoco")
+    assert cal.heights_m == (0.3,)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", hhd.CalibrationRangeWarning)
+        inside = cal.simulate(at[0.3])                              # its own height: no warning
+    with pytest.warns(hhd.CalibrationRangeWarning, match=r"2 m lies outside the calibrated heights \(0.3 m only\)"):
+        far = cal.simulate(at[2.0])
+    err = {h: (r.metrics["peak_accel_g"] / hhd.hertz(at[h]).metrics["peak_accel_g"] - 1) * 100
+           for h, r in ((0.3, inside), (2.0, far))}
+    assert abs(err[0.3]) < 1.0 and abs(err[2.0]) > 5.0               # why it warns: about -11 % at 2 m
+    wide = hhd.calibrate([at[0.15], at[2.0]], engine="mujoco")
+    assert wide.heights_m == (0.15, 2.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", hhd.CalibrationRangeWarning)
+        wide.simulate(at[0.3])                                      # inside the tuned range: no warning
