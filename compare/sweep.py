@@ -6,7 +6,8 @@
 
 The population is deterministic: drop height log-uniform in [0.15, 2.0] m and head
 modulus a factor in [0.75, 1.25] (the paper's +-25 % sensitivity range, Tables 3-4) of
-each age group's E, from a fixed-seed generator; the k of every head is re-derived from
+each age group's E, from a fixed-seed generator, drop k drawn from the same place of the
+stream for every ``--n`` (the first 5 drops of ``--n 8`` are the drops of ``--n 5``); the k of every head is re-derived from
 its materials (Eq. 2: k = 4/3 E* sqrt(R), 1/E* = (1-nu_s^2)/E_s + (1-nu_h^2)/E_h).
 Engines: ``hertz`` (the exact reference with gravity during contact, by the vectorised
 closed forms of :mod:`engines.hertz.fast`) and every engine with a default simulator,
@@ -58,10 +59,14 @@ def population_arrays(n: int, seed: int = 0) -> dict[str, np.ndarray]:
     """The drawn population: height_m, modulus factor and group index of each drop."""
     if n < 1:
         raise ValueError(f"sweep: n = {n} drops; use n >= 1")
-    rng = np.random.default_rng(seed)
-    heights = np.exp(rng.uniform(*np.log(HEIGHT_RANGE_M), n))
-    factors = rng.uniform(*MODULUS_FACTOR_RANGE, n)
-    groups = rng.integers(0, len(GROUPS), n)
+    # drop k takes draws 3k, 3k+1, 3k+2 of one stream (rows of an (n, 3) block, C order), so drop
+    # k is the same head at the same height for every n: the population is prefix-stable in n
+    u = np.random.default_rng(seed).random((n, 3))
+    lo, hi = np.log(HEIGHT_RANGE_M)
+    heights = np.exp(lo + (hi - lo) * u[:, 0])                       # log-uniform
+    f_lo, f_hi = MODULUS_FACTOR_RANGE
+    factors = f_lo + (f_hi - f_lo) * u[:, 1]
+    groups = np.minimum((u[:, 2] * len(GROUPS)).astype(np.int64), len(GROUPS) - 1)
     return {"height_m": heights, "factor": factors, "group": groups}
 
 

@@ -295,3 +295,16 @@ def test_api_calibration_carries_its_heights_and_warns_outside_them():
     with warnings.catch_warnings():
         warnings.simplefilter("error", hhd.CalibrationRangeWarning)
         wide.simulate(at[0.3])                                      # inside the tuned range: no warning
+
+
+# 10. sweep populations are prefix-stable in n
+@pytest.mark.parametrize("seed", [0, 3])
+def test_sweep_case_k_is_the_same_head_for_every_n(seed):
+    from hertz_head_drop.compare import sweep
+    small, big = sweep.population(5, seed=seed), sweep.population(8, seed=seed)
+    assert [s.name for s in small] == [s.name for s in big[:5]]
+    assert small == big[:5]                                     # same head (mass, radius, E, nu), height, surface
+    a5, a8 = sweep.population_arrays(5, seed), sweep.population_arrays(8, seed)
+    for key in a5:
+        assert (a5[key] == a8[key][:5]).all(), key
+    assert len({s.head.name for s in sweep.population(400, seed=seed)}) == len(sweep.GROUPS)   # every group drawn
