@@ -40,6 +40,7 @@ from hertz_head_drop.calibration import params_file  # noqa: E402
 from hertz_head_drop.engines import EngineError, TimestepTooCoarseError  # noqa: E402
 from hertz_head_drop.engines.hertz import HertzEngine  # noqa: E402
 from hertz_head_drop.engines.hertz.dissipative import formula_note  # noqa: E402
+from hertz_head_drop.engines.hertz.fast import scene_metrics  # noqa: E402
 from hertz_head_drop.scenes import DropScene, EngineSettings, SceneError, registry  # noqa: E402
 from hertz_head_drop.scenes.options import add_head_options, parse_heights, scene_from_args  # noqa: E402
 from hertz_head_drop.calibration.restitution_args import (add_restitution_args, check_restitution_args,  # noqa: E402
@@ -153,7 +154,12 @@ def main(argv=None) -> int:
     except (SceneError, EngineError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    # the Hertz values are the closed forms (engines.hertz.fast), as run_all and sweep use:
+    # sampling the history misses the HIC15 optimum (-0.04 % when the 15 ms window binds)
+    exact = {} if diss else scene_metrics(scene, contact_gravity=gravity)
     m = metrics(tr)
+    if a.engine == "hertz":
+        m.update(exact)
     out.update(m)
     if diss:   # the dissipative reference's restitution, alpha and compression at separation
         rec = ref.info["dissipation"]
@@ -165,7 +171,7 @@ def main(argv=None) -> int:
         if a.engine != "hertz":
             out["reference_coefficient_of_restitution"] = rec["coefficient_of_restitution"]
     if a.engine != "hertz":
-        mh = metrics(ref)
+        mh = {**metrics(ref), **exact}
         out["timestep_s"] = a.timestep
         out["hertz"] = {q: mh[q] for q in COMPARED}
         out["err_pct_vs_hertz"] = {q: (m[q] / mh[q] - 1) * 100 if mh[q] else float("nan") for q in COMPARED}

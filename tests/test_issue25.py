@@ -308,3 +308,23 @@ def test_sweep_case_k_is_the_same_head_for_every_n(seed):
     for key in a5:
         assert (a5[key] == a8[key][:5]).all(), key
     assert len({s.head.name for s in sweep.population(400, seed=seed)}) == len(sweep.GROUPS)   # every group drawn
+
+
+# 11. drop's Hertz values are the exact closed forms run_all and sweep use
+@pytest.mark.parametrize("engine,extra", [("hertz", []), ("hertz", ["--no-contact-gravity"]), ("mujoco", [])])
+def test_drop_hertz_hic15_is_the_exact_value(engine, extra, capsys):
+    from hertz_head_drop.compare import drop, engine_runs
+    from hertz_head_drop.engines.hertz.fast import scene_metrics
+    from hertz_head_drop.scenes import registry
+    if engine != "hertz":
+        pytest.importorskip(engine)
+    # neonate at 0.3 m: the 16.8 ms pulse is longer than the 15 ms window, which binds
+    assert drop.main(["--engine", engine, "--subject", "neonate", "--height", "0.3", "--json", *extra]) == 0
+    out = json.loads(capsys.readouterr().out)
+    scene = registry.drop("neonate", "aluminium", 0.3)
+    exact = scene_metrics(scene, contact_gravity=not extra)
+    assert exact["pulse_width_ms"] > 15.0
+    got = out["hic15"] if engine == "hertz" else out["hertz"]["hic15"]
+    assert got == pytest.approx(exact["hic15"], rel=1e-12)
+    if not extra:
+        assert got == pytest.approx(engine_runs.reference_metrics(scene)["hic15"], rel=1e-12)   # run_all's value
