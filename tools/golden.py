@@ -108,10 +108,26 @@ def _mask_csv(text: str) -> str:
     return buf.getvalue()
 
 
+def _machine_paths() -> list[tuple[str, str]]:
+    """Absolute paths of this machine that outputs name (the checkout's fixtures, the installed
+    pybullet_data models) and their masks: a digest must not depend on where it is recorded."""
+    out = []
+    try:
+        import pybullet_data
+        out.append((str(Path(pybullet_data.getDataPath())), "<pybullet_data>"))
+    except ImportError:
+        pass
+    return out + [(str(ROOT), "<root>")]
+
+
 def normalised(path: Path, scratch: Path) -> bytes:
-    """The file's bytes with timings, provenance and the scratch directory's path masked."""
+    """The file's bytes with timings, provenance and the scratch directory's, the checkout's and
+    pybullet_data's paths masked."""
     if path.suffix in (".json", ".md", ".html", ".csv", ".xml", ".urdf", ".txt"):
-        text = COMMIT.sub("<commit>", path.read_text().replace(str(scratch), "<out>"))
+        text = path.read_text().replace(str(scratch), "<out>")
+        for real, mask in _machine_paths():
+            text = text.replace(real, mask)
+        text = COMMIT.sub("<commit>", text)
         text = PROV_LINE.sub("generated <date> by <command>;", text)
         if path.suffix == ".json":
             return json.dumps(_mask_json(json.loads(text)), sort_keys=False).encode()
