@@ -27,12 +27,15 @@ import argparse
 import json
 import math
 import sys
+import warnings
 from pathlib import Path
 
 
 from hertz_head_drop.calibration.params_file import exporting_engines  # noqa: E402
 from hertz_head_drop import io  # noqa: E402
 from hertz_head_drop.engines import TimestepTooCoarseError  # noqa: E402
+from hertz_head_drop.engines.hertz.dissipative import DampingFormulaWarning  # noqa: E402
+from hertz_head_drop.engines.export_text import ExportExistsError  # noqa: E402
 from hertz_head_drop.scenes import EngineSettings, SceneError, registry  # noqa: E402
 from hertz_head_drop.scenes.options import add_head_options, parse_heights, scene_from_args  # noqa: E402
 from hertz_head_drop.calibration.restitution_args import (add_restitution_args, check_restitution_args,  # noqa: E402
@@ -41,8 +44,11 @@ from hertz_head_drop.calibration.restitution_args import (add_restitution_args, 
 DEFAULT_HEIGHTS = "0.15,0.3,2.0"
 DEFAULT_PROTOCOL_RADIUS_M = 0.08   # m; the collision sphere of a --protocol export (k is fixed, so not the law)
 DEFAULT_PROTOCOL_POISSON = 0.45    # only to record a head modulus that gives the fixed k on the protocol's surface
-_ERR_KEYS = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct")
-_SHORT = {"peak_accel_err_pct": "peak", "pulse_width_err_pct": "pulse width", "max_compression_err_pct": "compression"}
+# every error an engine's record grades (OpenSim also grades time to peak): the console lists each
+# one present, so the worst it states is the worst of the values it lists
+_ERR_KEYS = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct", "time_to_peak_err_pct")
+_SHORT = {"peak_accel_err_pct": "peak", "pulse_width_err_pct": "pulse width", "max_compression_err_pct": "compression",
+          "time_to_peak_err_pct": "time to peak"}
 
 
 def export(engine: str, subject, out_dir, timestep_s: float = 1e-4, heights_m=(0.15, 0.3, 2.0),
@@ -53,18 +59,24 @@ def export(engine: str, subject, out_dir, timestep_s: float = 1e-4, heights_m=(0
     paste into their models into ``out_dir``; returns the JSON record (its ``files`` lists
     the paths). ``max_evaluations``: the calibration budget (MuJoCo rollouts, default 100;
     PyBullet objective evaluations). ``force``: replace existing files (default: refuse,
-    FileExistsError). ``argv``: the command line recorded in the provenance. ``restitution``
+    ExportExistsError, a FileExistsError). ``argv``: the command line recorded in the provenance. ``restitution``
     (None or 1: elastic) makes the target the Hunt–Crossley reference, alpha by
     ``damping_formula``."""
     from hertz_head_drop import engines
     from hertz_head_drop.engines.base import require_resolution
+    from hertz_head_drop.engines.hertz.dissipative import DampingFormulaWarning, formula_note
     from hertz_head_drop.scenes import DropScene
+    scenes = []
     for h in heights_m:   # a contact tuned where the pulse is not resolved would be a timestep artefact
         sc = (subject.with_(height_m=float(h), contact_velocity_mps=None) if isinstance(subject, DropScene)
               else registry.drop(subject, "aluminium", float(h)))
         require_resolution(sc.with_settings(timestep_s=float(timestep_s)), f"export {engine}")
+        scenes.append(sc)
     diss = {} if restitution is None or restitution == 1.0 else {"restitution": float(restitution),
                                                                  "damping_formula": damping_formula}
+    note = formula_note(scenes, restitution, damping_formula) if diss else None
+    if note:   # a published closed form: the contact is tuned to another e than the one asked
+        warnings.warn(note, DampingFormulaWarning, stacklevel=2)
     return engines.backend(engine).export(subject, timestep_s, heights_m, out_dir, max_evaluations=max_evaluations,
                                           force=force, argv=argv, **diss)
 
@@ -78,10 +90,13 @@ def headline(res: dict) -> list[str]:
         if not ach or not tgt:
             continue
         verdict = "meets the target" if tgt["met"] else "does NOT meet the target"
+        graded = [(abs(a[k]), a["height_m"], k) for a in ach for k in _ERR_KEYS if k in a]
+        w = max(graded) if graded else None
+        where = f", {_SHORT[w[2]]} at {w[1]:g} m" if w and math.isclose(w[0], tgt["worst_err_pct"], rel_tol=1e-9) else ""
         lines.append(f"{res['engine']} {label} for {res['subject']} at dt {res['timestep_s']:g} s: {verdict} "
-                     f"(worst |error| vs Hertz {tgt['worst_err_pct']:.2f} %, tolerance {tgt['tol_pct']:g} %)")
+                     f"(worst |error| vs Hertz {tgt['worst_err_pct']:.2f} %{where}, tolerance {tgt['tol_pct']:g} %)")
         for a in ach:
-            worst = max(_ERR_KEYS, key=lambda k: abs(a.get(k, 0.0)))
+            worst = max((k for k in _ERR_KEYS if k in a), key=lambda k: abs(a[k]))
             lines.append(f"  {a['height_m']:>5g} m: worst {_SHORT[worst]} {a[worst]:+.2f} %   ("
                          + ", ".join(f"{_SHORT[k]} {a[k]:+.2f} %" for k in _ERR_KEYS if k in a) + ")")
     if res.get("single_height_note"):
@@ -120,16 +135,19 @@ def main(argv=None) -> int:
             heights = parse_heights(a.heights or DEFAULT_HEIGHTS, a.allow_high, "--heights")
             scene, proto_rec = scene_from_args(a, heights[0], EngineSettings(timestep_s=a.timestep)), None
         out = io.check_writable(a.out)
-        res = export(a.engine, scene, out, timestep_s=a.timestep, heights_m=heights,
-                     max_evaluations=a.max_evaluations, force=a.force, argv=["calibration/export.py", *(argv or sys.argv[1:])],
-                     **dissipation_kwargs(a))
+        _formula_warning(a, scene, heights)
+        with warnings.catch_warnings():   # said above in the command's words (--damping-formula exact)
+            warnings.simplefilter("ignore", DampingFormulaWarning)
+            res = export(a.engine, scene, out, timestep_s=a.timestep, heights_m=heights,
+                         max_evaluations=a.max_evaluations, force=a.force,
+                         argv=["calibration/export.py", *(argv or sys.argv[1:])], **dissipation_kwargs(a))
         if proto_rec is not None:  # the JSON says which protocol and corridor the k is for
             res["protocol"] = proto_rec
             if res.get("files", {}).get("json"):
                 io.write_json(Path(res["files"]["json"]), {**json.loads(Path(res["files"]["json"]).read_text()),
                                                            "protocol": proto_rec})
     except (SceneError, ValueError, RuntimeError, OSError) as e:
-        msg = e.for_command_line() if isinstance(e, TimestepTooCoarseError) else e
+        msg = e.for_command_line() if isinstance(e, (TimestepTooCoarseError, ExportExistsError)) else e
         print(f"error: {msg}", file=sys.stderr)
         return 2
     if a.json:
@@ -168,6 +186,7 @@ def protocol_scene(a):
     if a.mass is None:
         raise SceneError(f"--protocol {p.name} needs --mass KG (the head's mass"
                          + (f"; the protocol's nominal head is {p.head_mass_kg:g} kg)" if p.head_mass_kg else ")"))
+    registry.check_mass(a.mass)
     heights = [registry.check_height(h, a.allow_high, "--protocol heights") for h in p.heights_m]
     k, rows = protocols.corridor_middle_k(p, a.mass, subject=a.subject)
     radius = a.radius if a.radius is not None else DEFAULT_PROTOCOL_RADIUS_M
@@ -183,6 +202,17 @@ def protocol_scene(a):
            "k_rule": "the corridor's middle" if len(rows) == 1 else "geometric mean of each height's corridor-middle k",
            "radius_m": radius, "E_star_Pa": e_star, "per_height": rows, "subject": a.subject}
     return scene, heights, rec
+
+
+def _formula_warning(a, scene, heights) -> None:
+    """One stderr line when --damping-formula is a closed form whose achieved e is not --restitution."""
+    from hertz_head_drop.engines.hertz.dissipative import formula_note
+    diss = dissipation_kwargs(a)
+    if diss:
+        scenes = [scene.with_(height_m=float(h), contact_velocity_mps=None) for h in heights]
+        note = formula_note(scenes, diss["restitution"], diss["damping_formula"], fix="--damping-formula exact")
+        if note:
+            print(f"warning: {note}", file=sys.stderr)
 
 
 def _strain_warnings(res: dict, scene) -> None:

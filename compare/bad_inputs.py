@@ -172,6 +172,9 @@ CASES: list[Case] = [
          lambda t: _mujoco(_scene().with_settings(solver="lbfgs"))),
     Case("scene", "friction cone MuJoCo does not have", "EngineSettings(cone='round') on mujoco", "SceneError",
          "valid: elliptic", lambda t: _mujoco(_scene().with_settings(cone="round"))),
+    Case("scene", "head mass in grams on the command line", "drop.py --mass 2159 --radius 0.05 ...", "exit 2",
+         "--mass 2.159", lambda t: _cli("hertz_head_drop.compare.drop", [
+             "--mass", "2159", "--radius", "0.05", "--modulus", "0.5e6", "--poisson", "0.45", "--height", "0.3"])),
     Case("scene", "negative mass to the Hertz solution", "hertz.peaks(m=-1, k, v0)", "ValueError", "mass_kg",
          lambda t: import_module("hertz_head_drop.engines.hertz").peaks(-1.0, 1e5, 2.0)),
     # --- names ----------------------------------------------------------------------------------
@@ -310,7 +313,7 @@ def doc_block(text: str) -> str:
 
 def main(argv=None) -> int:
     import argparse
-    ap = argparse.ArgumentParser(prog="bad_inputs.py", description=__doc__, allow_abbrev=False,
+    ap = argparse.ArgumentParser(description=__doc__, allow_abbrev=False,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.parse_args(argv)
     print(table())

@@ -10,11 +10,9 @@ paper's Eq. 1 (Hertz engine only; default: gravity on, as in a real drop).
 Tuned engines (mujoco, pybullet) are first calibrated to the scene's Hertz law at the
 given timestep, over the same heights as the report's row for that subject and surface
 (``--calibrate-heights`` chooses others); the output names the calibration and gives the
-Hertz value and the error of every metric. Heights above the plausible limit (3 m) are
-refused unless ``--allow-high``; compression past Hertz's small-strain range (10 % of
-the radius) is warned about.
-
-given timestep.
+Hertz value and the error of every metric. Heights above the plausible limit
+(MAX_PLAUSIBLE_HEIGHT m) are refused unless ``--allow-high``; compression past Hertz's
+small-strain range (SMALL_STRAIN % of the radius) is warned about.
 
 ``--restitution E [--damping-formula exact|hunt_crossley|lankarani_nikravesh|flores]``
 makes the reference the dissipative Hunt–Crossley law F = k x^1.5 (1 + alpha xdot)
@@ -39,6 +37,8 @@ from hertz_head_drop import engines, io  # noqa: E402
 from hertz_head_drop.calibration import params_file  # noqa: E402
 from hertz_head_drop.engines import EngineError, TimestepTooCoarseError  # noqa: E402
 from hertz_head_drop.engines.hertz import HertzEngine  # noqa: E402
+from hertz_head_drop.engines.hertz.dissipative import formula_note  # noqa: E402
+from hertz_head_drop.engines.hertz.fast import scene_metrics  # noqa: E402
 from hertz_head_drop.scenes import DropScene, EngineSettings, SceneError, registry  # noqa: E402
 from hertz_head_drop.scenes.options import add_head_options, parse_heights, scene_from_args  # noqa: E402
 from hertz_head_drop.calibration.restitution_args import (add_restitution_args, check_restitution_args,  # noqa: E402
@@ -68,8 +68,14 @@ def _warn(msg: str, out: dict) -> None:
     print(f"warning: {msg}", file=sys.stderr)
 
 
+def description() -> str:
+    """The module docstring with the limits the code uses (registry constants, not copies)."""
+    return (__doc__.replace("MAX_PLAUSIBLE_HEIGHT", f"{registry.MAX_PLAUSIBLE_HEIGHT_M:g}")
+            .replace("SMALL_STRAIN", f"{registry.SMALL_STRAIN_LIMIT * 100:g}"))
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=description(), formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--engine", default="hertz", type=str.lower, choices=engines.run_names(),
                     help="hertz (exact reference, default) or a tuned engine")
     add_head_options(ap)
@@ -135,13 +141,23 @@ def main(argv=None) -> int:
                 if not (min(hs) <= scene.drop_height_m <= max(hs)):
                     _warn(f"height {scene.drop_height_m:g} m lies outside the calibration heights", out)
             tr = engine.simulate(scene)
+        if diss:   # a published closed form gives another e than the one asked: say so, with the fix
+            note = formula_note(members if a.engine != "hertz" and a.params is None else [scene],
+                                diss["restitution"], diss["damping_formula"], fix="--damping-formula exact")
+            if note:
+                _warn(note, out)
     except TimestepTooCoarseError as e:
         print(f"error: {e.for_command_line()}", file=sys.stderr)
         return 2
     except (SceneError, EngineError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    # the Hertz values are the closed forms (engines.hertz.fast), as run_all and sweep use:
+    # sampling the history misses the HIC15 optimum (-0.04 % when the 15 ms window binds)
+    exact = {} if diss else scene_metrics(scene, contact_gravity=gravity)
     m = metrics(tr)
+    if a.engine == "hertz":
+        m.update(exact)
     out.update(m)
     if diss:   # the dissipative reference's restitution, alpha and compression at separation
         rec = ref.info["dissipation"]
@@ -153,7 +169,7 @@ def main(argv=None) -> int:
         if a.engine != "hertz":
             out["reference_coefficient_of_restitution"] = rec["coefficient_of_restitution"]
     if a.engine != "hertz":
-        mh = metrics(ref)
+        mh = {**metrics(ref), **exact}
         out["timestep_s"] = a.timestep
         out["hertz"] = {q: mh[q] for q in COMPARED}
         out["err_pct_vs_hertz"] = {q: (m[q] / mh[q] - 1) * 100 if mh[q] else float("nan") for q in COMPARED}

@@ -1,6 +1,6 @@
 """Run everything available and write the results.
 
-    python compare/run_all.py [--out DIR] [--quick] [--engines hertz,mujoco,pybullet] [--subjects ...]
+    python compare/run_all.py [--out DIR] [--quick] [--engines NAME,...] [--subjects ...]
                               [--restitution E [--damping-formula F]] [--verbose]
 
 Writes (atomically) ``summary.csv`` (tidy: case, engine, metric, value, reference,
@@ -34,7 +34,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="results", type=Path, help="output directory (default: results/)")
     ap.add_argument("--quick", action="store_true", help="a reduced set for a first look")
-    ap.add_argument("--engines", default=None, help="comma list (default: all available: hertz,mujoco,pybullet)")
+    from hertz_head_drop.compare import engine_runs
+    ap.add_argument("--engines", default=None,
+                    help=f"comma list (default: every run whose simulator is installed, here "
+                         f"{','.join(engine_runs.available())}; valid: {','.join(engines.run_names())})")
     ap.add_argument("--subjects", default=None, help="comma list of subjects for the engine runs")
     ap.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
     add_restitution_args(ap)
@@ -62,9 +65,21 @@ def main(argv=None) -> int:
     except io.OutputNotWritable as e:
         print(f"run_all: error: {e}", file=sys.stderr)
         return 2
+    diss = dissipation_kwargs(args)
+    if diss:   # a published closed form gives another e than the one asked: say so, with the fix
+        from hertz_head_drop.compare import engine_runs
+        from hertz_head_drop.engines.hertz.dissipative import formula_note
+        note = formula_note(engine_runs.select_scenarios(args.quick, subjects), diss["restitution"],
+                            diss["damping_formula"], fix="--damping-formula exact")
+        if note:
+            print(f"run_all: warning: {note}", file=sys.stderr)
     t0 = time.perf_counter()
-    status = run(out, quick=args.quick, engines=engine_list, subjects=subjects, progress=not args.no_progress,
-                 workers=args.workers, **dissipation_kwargs(args))
+    import warnings
+    from hertz_head_drop.engines.hertz.dissipative import DampingFormulaWarning
+    with warnings.catch_warnings():   # said above in the command's words
+        warnings.simplefilter("ignore", DampingFormulaWarning)
+        status = run(out, quick=args.quick, engines=engine_list, subjects=subjects, progress=not args.no_progress,
+                     workers=args.workers, **dissipation_kwargs(args))
     failed = [s for s in status["steps"] if s["status"] != "ok"]
     print(f"\nresults in {out}/ ({time.perf_counter() - t0:.1f} s): report.html, report.md, summary.csv, figures/")
     if status.get("console_summary") is not None:

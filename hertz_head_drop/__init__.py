@@ -20,7 +20,8 @@ __version__ = "0.2.0"
 # scripts (``python compare/run_all.py``) run its own code; a wheel has them inside this folder.
 
 _API = ("drop_scene", "hertz", "simulate", "calibrate", "export", "check_model", "run_all", "metrics", "example_model",
-        "DropResult", "Calibration", "DropScene", "Head", "Surface", "EngineSettings", "HeadContact", "check_fall")
+        "DropResult", "Calibration", "CalibrationRangeWarning", "DropScene", "Head", "Surface", "EngineSettings",
+        "HeadContact", "check_fall")
 
 
 def __getattr__(name: str):  # the API is imported on first use: importing a subpackage stays cheap

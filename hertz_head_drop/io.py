@@ -113,21 +113,52 @@ INTERRUPTED_MSG = "interrupted; partial results removed"
 _PROVENANCE_PACKAGES = ("hertz-head-drop", "mujoco", "pybullet", "numpy", "scipy", "pandas", "matplotlib")
 
 
-def run_command(main, argv=None) -> int:
-    """``main(argv)`` as a command's exit code; Ctrl-C gives one line and exit 130 (no
-    traceback). Every output is written by rename (:func:`_atomic`), so an interrupted
-    write leaves no partial file behind. An :class:`~hertz_head_drop.errors.HHDError` the
-    command did not word itself is its one stderr line and exit 2; any other exception is a
-    bug and keeps its traceback."""
+# exit code when stdout is closed before the output is written (``... --json | head``): 128 + SIGPIPE,
+# what a shell reports for a command ended by a closed pipe; nothing is printed
+EXIT_BROKEN_PIPE = 141
+
+
+def _stdout_closed() -> bool:
+    """True when stdout is a pipe whose reader has gone (poll reports an error on it)."""
+    import select
     import sys
     try:
-        return int(main(argv) or 0)
+        fd = sys.__stdout__.fileno()
+        if not hasattr(select, "poll"):
+            return True
+        p = select.poll()
+        p.register(fd, select.POLLOUT)
+        return any(ev & (select.POLLERR | select.POLLHUP) for _, ev in p.poll(0))
+    except (OSError, ValueError, AttributeError):
+        return True
+
+
+def run_command(main, argv=None) -> int:
+    """``main(argv)`` as a command's exit code; Ctrl-C gives one line and exit 130 (no
+    traceback). A closed stdout (``--json | head``) ends the command quietly with
+    :data:`EXIT_BROKEN_PIPE` (stdout is pointed at /dev/null so the interpreter's final
+    flush cannot print a traceback either). Every output is written by rename
+    (:func:`_atomic`), so an interrupted write leaves no partial file behind. An
+    :class:`~hertz_head_drop.errors.HHDError` the command did not word itself is its one stderr
+    line and exit 2; any other exception is a bug and keeps its traceback."""
+    import sys
+    try:
+        rc = int(main(argv) or 0)
+        sys.stdout.flush()      # inside the try: a small output still in the buffer meets the closed pipe here
+        return rc
     except KeyboardInterrupt:
         print(INTERRUPTED_MSG, file=sys.stderr)
         return 130
     except HHDError as e:
         print(f"error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        if not _stdout_closed():    # a broken pipe of something else (a worker): not ours to hide
+            raise
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.__stdout__.fileno())
+        os.close(devnull)
+        return EXIT_BROKEN_PIPE
 
 
 def provenance(argv=None) -> dict[str, Any]:
@@ -161,10 +192,41 @@ def provenance(argv=None) -> dict[str, Any]:
             "versions": versions, "commit": commit, "command": " ".join(args)}
 
 
-def provenance_line(prov: dict[str, Any]) -> str:
-    """:func:`provenance` as one line, for file comments and the report."""
+def command_options(command: str) -> str:
+    """A command line stated as ``PROGRAM with options engine=mujoco subject=9mo force ...``:
+    every ``--name value`` becomes ``name=value`` (a flag alone, ``name``). For XML comments,
+    which may not contain ``--``: the command itself cannot be printed there, and replacing
+    ``--`` would print a command that fails when pasted."""
+    toks = command.split()
+    i = next((j for j, t in enumerate(toks) if t.startswith("-") and not _is_number(t)), len(toks))
+    prog, opts = " ".join(toks[:i]), []
+    while i < len(toks):
+        name = toks[i].lstrip("-")
+        if "=" in name or i + 1 >= len(toks) or (toks[i + 1].startswith("-") and not _is_number(toks[i + 1])):
+            opts.append(name)
+            i += 1
+        else:
+            opts.append(f"{name}={toks[i + 1]}")
+            i += 2
+    return f"{prog} with options {' '.join(opts)}" if opts else prog
+
+
+def _is_number(tok: str) -> bool:
+    try:
+        float(tok)
+        return True
+    except ValueError:
+        return False
+
+
+def provenance_line(prov: dict[str, Any], xml_comment: bool = False) -> str:
+    """:func:`provenance` as one line, for file comments and the report. ``xml_comment``:
+    the command is stated by its options (:func:`command_options`; '--' is illegal in an XML
+    comment), pointing to the JSON's ``provenance.command`` for the command line itself."""
     v = ", ".join(f"{k} {x}" for k, x in prov["versions"].items() if x)
-    return f"generated {prov['date_utc']} by `{prov['command']}`; commit {prov['commit'] or 'n/a (not a git checkout)'}; {v}"
+    cmd = (f"{command_options(prov['command'])} (name=value is the command's flag NAME, "
+           "with two leading dashes, followed by VALUE; the JSON's provenance.command is the command line)" if xml_comment else f"`{prov['command']}`")
+    return f"generated {prov['date_utc']} by {cmd}; commit {prov['commit'] or 'n/a (not a git checkout)'}; {v}"
 
 
 VERBOSE_ENV = "HHD_VERBOSE"  # read by engines/pybullet/quiet.py (and inherited by worker processes)

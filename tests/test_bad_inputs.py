@@ -61,6 +61,8 @@ EXPECTED = {  # what: (error, message as docs/commands.md shows it; <tmp> is the
         ('SceneError', "EngineSettings.solver = 'lbfgs' is not a MuJoCo solver; valid: newton, cg, pgs"),
     'friction cone MuJoCo does not have':
         ('SceneError', "EngineSettings.cone = 'round' is not a MuJoCo cone; valid: elliptic, pyramidal"),
+    'head mass in grams on the command line':
+        ('exit 2', 'error: --mass 2159 kg is above the plausible limit of 50 kg for a head (masses are in kg: 2159 g is --mass 2.159)'),
     'negative mass to the Hertz solution':
         ('ValueError', 'hertz: mass_kg must be finite and > 0, got [-1.0]'),
     'unknown subject':
@@ -169,6 +171,8 @@ def test_documented_table_matches_the_expectations():
 
 @pytest.mark.parametrize("argv,prefix", [
     (["compare/drop.py", "--subject", "7mo"], "error: unknown subject '7mo'"),
+    (["compare/drop.py", "--mass", "2159", "--radius", "0.05", "--modulus", "0.5e6", "--poisson", "0.45"],
+     "error: --mass 2159 kg is above the plausible limit"),
     (["compare/run_all.py", "--engines", "hertz,mujocco", "--out", "{tmp}/r"], "run_all: error: unknown engine 'mujocco'"),
     (["calibration/export.py", "--engine", "mujoco", "--subject", "neonate", "--max-evaluations", "0", "--out", "{tmp}/e"],
      "error: --max-evaluations 0"),

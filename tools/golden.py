@@ -24,7 +24,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "golden"
-PROV_LINE = re.compile(r"generated \S+ by (`|<code>).*?(`|</code>);")
+# the command in backticks, in <code>, or (XML comments, io.command_options) stated by its options
+PROV_LINE = re.compile(r"generated \S+ by (`.*?`|<code>.*?</code>|\S+ with options .*? is the command line\));")
 PROVENANCE_KEYS = ("date_utc", "command", "commit", "git_commit")
 COMMIT = re.compile(r"\b[0-9a-f]{40}\b(\+dirty)?")   # "+dirty": a working tree with changes
 
@@ -122,7 +123,8 @@ def _mask_paths(text: str, scratch: Path) -> str:
 
 
 def normalised(path: Path, scratch: Path) -> bytes:
-    """The file's bytes with timings, provenance and the scratch directory's path masked."""
+    """The file's bytes with timings, provenance and the scratch directory's, the checkout's and
+    pybullet_data's paths masked."""
     if path.suffix in (".json", ".md", ".html", ".csv", ".xml", ".urdf", ".txt"):
         text = COMMIT.sub("<commit>", _mask_paths(path.read_text(), scratch))
         text = PROV_LINE.sub("generated <date> by <command>;", text)
