@@ -190,6 +190,13 @@ CASES: list[Case] = [
          lambda t: _cli("hertz_head_drop.compare.run_all", ["--engines", "hertz,mujocco", "--out", str(t / "r")])),
     Case("names", "unknown subject on the command line", "drop.py --subject 7mo", "exit 2", "unknown subject '7mo'",
          lambda t: _cli("hertz_head_drop.compare.drop", ["--subject", "7mo"])),
+    Case("names", "fall scenario not understood", "check_model.py humanoid.xml --scenario topple:up", "exit 2",
+         "direction 'up'", lambda t: _cli("hertz_head_drop.compare.check_model", [
+             _humanoid("mjcf"), "--geom", "head", "--subject", "9mo", "--scenario", "topple:up", "--out", str(t / "c")])),
+    Case("names", "keyframe not in the user's model", "check_model.py humanoid.xml --scenario keyframe:sit", "exit 2",
+         "keyframe 'sit'", lambda t: _cli("hertz_head_drop.compare.check_model", [
+             _humanoid("mjcf"), "--geom", "head", "--subject", "9mo", "--scenario", "keyframe:sit", "--out",
+             str(t / "c")])),
     Case("names", "body not in the user's model", "check_model.py humanoid.xml --body hed", "exit 2", "bodies: ",
          lambda t: _cli("hertz_head_drop.compare.check_model", [_humanoid("mjcf"), "--body", "hed", "--subject", "9mo", "--out", str(t / "c")])),
     # --- engines --------------------------------------------------------------------------------

@@ -15,14 +15,19 @@ certified with). The reference is the age group's calibrated Hertz law (its k, o
 surface as ``scenes.registry.drop`` gives it) with the *model head's* mass, gravity kept
 during contact. ``--apply`` patches exported contact parameters (calibration/export.py)
 into the model, writes the patched file next to the report and re-runs the check on it.
-``--whole-model`` (MuJoCo) also drops the whole model with the head leading, grades its native
+A MuJoCo head attached to a body is also graded, by default, in the whole model falling head first
+from each height onto the model's own floor (``--scenario drop:lead:H``); ``--scenario`` grades
+falls of your own (drop:SITE:H, topple:DIR[:DEG], keyframe:NAME, state:FILE.json) against the
+exact force law in the same model and fall, and ``--isolated-only`` keeps the isolated test alone.
+``--whole-model`` (MuJoCo) drops the whole model with the head leading on a plane of its own, grades its native
 head contact against the exact force-law contact (F = k x^1.5 applied each step) in the same
 model, and reports the effective mass at the contact; with ``--apply`` a second patched
 model is written for that impact (``*_patched_whole.xml``). This stage is part of the verdict.
 
 ``--protocol NAME`` (compare/protocols.py, data/protocols.csv) runs a certification drop: the
-protocol's heights and surface, SAE J211 CFC 1000, and grades the peak resultant corridor, the
-off-axis limit, unimodality/ringing and the duration rule, each with its measured value; with
+protocol's heights and surface, SAE J211 CFC 1000, and grades the peak resultant corridor,
+unimodality/ringing and the duration rule, each with its measured value (the off-axis limit is
+not graded: the drop records the normal force only, and the verdict line says so); with
 ``--subject`` the age-group check runs too (on the protocol's heights and surface) and both
 verdicts count. The impact site is recorded but not applied (the isolated drop strikes the
 head's underside).
@@ -785,6 +790,7 @@ def main(argv=None) -> int:
         if proto is not None and a.subject is None:
             return _protocol_only(a, proto)
         check_restitution_args(a)
+        registry.check_mass(a.mass)
         for h in _heights(a.heights):
             registry.check_height(h, a.allow_high, "--heights")
         rec = check(a.model, a.subject, body=a.body, geom=a.geom, engine=a.engine, heights_m=_heights(a.heights),
@@ -805,6 +811,17 @@ def main(argv=None) -> int:
         print(f"whole_model {r['height_m']:5.2f} m: peak {r['peak_accel_g']:.4g} g (force-law reference "
               f"{r['reference_peak_accel_g']:.4g} g), F/(k x^1.5) at the force peak {r['force_law_ratio_at_peak']:.4g}, "
               f"m_eff {r['m_eff_kg']:.4g} kg (head {r['head_mass_kg']:.4g} kg, whole model {r['total_mass_kg']:.4g} kg)")
+    for key in ("applied", "applied_whole"):   # what the tool changed in the user's model, said on the console
+        a = rec.get(key)
+        if a and a.get("file"):
+            print(f"  patched {Path(a['file']).name}: head geoms {', '.join(a.get('geoms', []))} get solref "
+                  f"{a.get('solref')}, solimp {a.get('solimp')}, condim {a.get('condim')}"
+                  + (" (frictionless)" if a.get("condim") == 1 else "") + f", priority {a.get('priority')}"
+                  + ("; diagexact enabled (a global option: every contact of the model now uses its exact effective "
+                     "mass)" if a.get("diagexact") else "")
+                  + (f"; timestep {a['model_timestep_s']:g} -> {a['patched_timestep_s']:g} s"
+                     if a.get("patched_timestep_s") and a.get("model_timestep_s") != a.get("patched_timestep_s")
+                     else ""))
     for r in rec.get("own_falls", []):
         for su in r["setups"]:
             m, dep = su["metrics"], su["departures_pct"]

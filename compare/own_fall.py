@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hertz_head_drop.engines.metrics import hic
+from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 
 RATIO_BAND = 0.25            # the ratio's range is taken where F > 25 % of the peak force
 LOADING_FLOOR = 0.05         # the loading exponent is fitted above 5 % of the peak force
@@ -170,7 +171,7 @@ class FallResult:
 
 
 def check_fall(model_path, body: str, scenario: str, subject: str = "11mo", surface: str = "aluminium",
-               setups: dict | None = None, timestep_s: float = 1e-4, floor=None, keyframe: str | None = None,
+               setups: dict | None = None, timestep_s: float = DEFAULT_TIMESTEP_S, floor=None, keyframe: str | None = None,
                restitution: float | None = None, package_roots=None, geoms=None, more_setups=None,
                keep_traces: bool = False) -> FallResult:
     """Grade the head contact of ``model_path`` in one scenario.
@@ -241,7 +242,7 @@ def accel_trace(st, touchdown_s=None, before_ms: float = 2.0, after_ms: float = 
 
 
 # -- check_model's scenario stage -----------------------------------------------------------
-STRAIN_LIMIT = 0.20          # compression / radius beyond which Hertz's small-strain premise is stretched
+from hertz_head_drop.scenes.registry import SMALL_STRAIN_LIMIT as STRAIN_LIMIT   # compression / radius
 
 
 def scenario_stage(model_path, body: str, scenarios, subject: str, surface: str, timestep_s: float,

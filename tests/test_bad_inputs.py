@@ -61,6 +61,13 @@ EXPECTED = {  # what: (error, message as docs/commands.md shows it; <tmp> is the
         ('SceneError', "EngineSettings.solver = 'lbfgs' is not a MuJoCo solver; valid: newton, cg, pgs"),
     'friction cone MuJoCo does not have':
         ('SceneError', "EngineSettings.cone = 'round' is not a MuJoCo cone; valid: elliptic, pyramidal"),
+    'fall scenario not understood':
+        ('exit 2', "check_model: scenario 'topple:up': direction 'up' is not one of back, forward, left, right; give "
+                   "drop:SITE:H (e.g. drop:lead:0.3), topple:back|forward|left|right[:DEG], keyframe:NAME or "
+                   "state:FILE.json"),
+    "keyframe not in the user's model":
+        ('exit 2', "check_model: scenario 'keyframe:sit': keyframe 'sit' is not in the model; its keyframes: none "
+                   "(add a <key> or use drop: or topple:)"),
     'head mass in grams on the command line':
         ('exit 2', 'error: --mass 2159 kg is above the plausible limit of 50 kg for a head (masses are in kg: 2159 g is --mass 2.159)'),
     'negative mass to the Hertz solution':

@@ -26,7 +26,6 @@ def test_readme_is_a_front_door():
     assert len(README.splitlines()) <= 200
     pos = [README.index(s) for s in SECTIONS]
     assert pos == sorted(pos), "sections out of order"
-    assert "## Your own fall: `HeadContact`\n\n(written with issue 23)\n" in README     # filled in with issue 23
     assert "\npytest -q -n 2\n" in README                   # .ci/run runs the README's test command
     assert "pytest -q -n 2" in (ROOT / ".ci" / "run").read_text()
 
@@ -83,3 +82,13 @@ def test_readme_commands_use_real_options(sub):
     assert r.returncode == 0, r.stderr[-1000:]
     opts = {o for s, os_ in _readme_commands() if s == sub for o in os_}
     assert opts and not [o for o in opts if not re.search(re.escape(o) + r"\b", r.stdout)], (opts, r.stdout[:3000])
+
+
+def test_readme_head_contact_loop_runs():
+    """The README's HeadContact loop, as written, on MIMo: the head's force stays on the law."""
+    pytest.importorskip("mujoco")
+    block = re.search(r"## Your own fall.*?```python\n(.*?)```", README, re.S).group(1)
+    assert len(block.strip().splitlines()) <= 12
+    ns: dict = {}
+    exec(compile(block, "README.md", "exec"), ns)
+    assert ns["data"].time >= 0.2 and ns["hc"].mode == "applied" and ns["force_N"] >= 0.0

@@ -350,7 +350,8 @@ def test_the_verdict_is_about_the_users_model_when_the_head_is_attached(tmp_path
     rec = cm.check(humanoid, "11mo", geom="head", heights_m=[0.3], apply=str(export_11mo), out=tmp_path / "h")
     assert rec["verdict_stages"] == ["applied", "own_falls"]
     assert [r["scenario"] for r in rec["own_falls"]] == ["drop:lead:0.3"]
-    rows = __import__("pandas").read_csv(tmp_path / "h" / "check.csv")
+    import pandas as pd
+    rows = pd.read_csv(tmp_path / "h" / "check.csv")
     assert rows[(rows.stage == "applied") & rows.metric.isin(["peak_accel_g"])]["pass"].all()   # isolated: PASS
     assert not rec["passed"]                                   # the pasted file fails in the whole body
     assert any("the head is attached" in n for n in rec["notes"])
@@ -360,3 +361,24 @@ def test_the_verdict_is_about_the_users_model_when_the_head_is_attached(tmp_path
     assert "own_falls" not in free["verdict_stages"] and "own_falls" not in free
     iso = cm.check(humanoid, "11mo", geom="head", heights_m=[0.3], out=tmp_path / "i", isolated_only=True)
     assert iso["verdict_stages"] == ["as_given"]
+
+
+def test_the_export_says_where_it_holds_and_what_to_use_on_a_body(export_11mo):
+    rec = json.loads(export_11mo.read_text())
+    ms = rec["mass_scaling"]
+    assert ms["built_for_m_eff_kg"] == rec["mass_kg"]
+    assert ms["m_eff_range_within_2pct_kg"] == pytest.approx([rec["mass_kg"] * 0.98, rec["mass_kg"] * 1.02])
+    xml = Path(rec["files"]["default_class"] if "default_class" in rec["files"] else
+               next(p for p in rec["files"].values() if p.endswith("_default.xml"))).read_text()
+    comment = xml.split("-->")[0]
+    assert "HeadContact" in comment and "effective mass" in comment and "- -" not in comment
+
+
+def test_check_model_says_on_the_console_what_the_patch_changes(tmp_path, export_11mo):
+    r = subprocess.run([sys.executable, str(ROOT / "compare" / "check_model.py"), str(ROOT / "tests" / "fixtures" /
+                        "chin_strike.xml"), "--body", "head", "--subject", "11mo", "--heights", "0.3", "--apply",
+                        str(export_11mo), "--out", str(tmp_path)], capture_output=True, text=True,
+                       env={"MPLBACKEND": "Agg", "PATH": "/usr/bin:/bin"})
+    assert r.returncode in (0, 1), r.stderr[-1000:]
+    line = next(x for x in r.stdout.splitlines() if x.strip().startswith("patched "))
+    assert "diagexact enabled (a global option" in line and "condim" in line and "priority" in line

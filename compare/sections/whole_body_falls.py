@@ -25,10 +25,11 @@ import tempfile
 from pathlib import Path
 
 from hertz_head_drop.compare.sections import Section
+from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 
 SUBJECT = "11mo"
 SURFACE = "aluminium"
-TIMESTEP_S = 1e-4
+TIMESTEP_S = DEFAULT_TIMESTEP_S
 EXPORT_HEIGHTS_M = (0.15, 0.3)
 FALLS = (("head-first drop from 0.3 m", "drop:lead:0.3", "standing"),
          ("tipping backwards from sitting", "topple:back:10", "sitting"),
@@ -124,7 +125,7 @@ def markdown(res: dict) -> list[str]:
     df = res["rows"]
     L = ["## Whole-body falls (MIMo, an 18-month infant body, with the 11-month law)", "",
          "MIMo (trieschlab/MIMo, MIT; 10.9 kg, head a 73.5 mm sphere on a three-hinge neck, eyes as collision "
-         "spheres) falls on a plane floor at timestep 1e-4 s with its actuators passive. **MIMo is 18 months; the "
+         f"spheres) falls on a plane floor at timestep {TIMESTEP_S:g} s with its actuators passive. **MIMo is 18 months; the "
          "paper's oldest law is 11 months**, so this section uses the 11-month law (k on the aluminium plate): it "
          "shows how a contact set-up departs from that law in a whole-body fall, not an 18-month head's response. "
          "Each set-up starts from the same state; the reference is the same model with the native head-floor "

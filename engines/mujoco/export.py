@@ -67,6 +67,13 @@ def default_class_xml(cal: MujocoCalibration, indent: str = "    ") -> str:
             f'{indent}</default>\n')
 
 
+BODY_TOL = 0.02
+BODY_NOTE = ("On a head attached to a body the contact sees the effective mass behind the head, which changes "
+             "with the pose and during the pulse, and MuJoCo's force scales with it: this class holds where that "
+             "effective mass is the mass above (within 2 %); for your fall run check-model with its apply and "
+             "scenario options, or use hertz_head_drop.HeadContact in your loop.")
+
+
 def _status(record: dict) -> str:
     t = record["meets_target"]
     verdict = "meets" if t["met"] else "does NOT meet"
@@ -81,7 +88,7 @@ def snippet_xml(cal: MujocoCalibration, record: dict | None = None) -> str:
             f"({cal.integrator}), heights {cal.heights_m} m. The <option timestep> below sets that timestep: include "
             "this file after your own <option> (a later <option timestep> overrides it, and the law then no longer "
             f"holds). solref S is per unit mass: for mass m' use S' = S*{cal.mass_kg:g}/m'. priority=1 makes these "
-            f"params govern contacts with priority-0 geoms.{status}") + " -->\n"
+            f"params govern contacts with priority-0 geoms. {BODY_NOTE}{status}") + " -->\n"
             f'<mujoco>\n  <option timestep="{_f(cal.timestep_s)}"/>\n  <default>\n' + default_class_xml(cal)
             + "  </default>\n</mujoco>\n")
 
@@ -201,7 +208,12 @@ def export(subject: str | DropScene, timestep_s: float | None, heights_m: Sequen
         "mass_scaling": {"rule": "solref = (-S, -D) is per unit effective mass: F = m (d/dmax)^2 S x + "
                                  "m (d/dmax) D xdot + m d g, so for mass m' use S' = S m/m', D' = D m/m'",
                          "holds_for_mass_kg": cal.mass_kg,
-                         "solref_per_unit_mass_kg": [cal.solref[0] * cal.mass_kg, cal.solref[1] * cal.mass_kg]},
+                         "solref_per_unit_mass_kg": [cal.solref[0] * cal.mass_kg, cal.solref[1] * cal.mass_kg],
+                         # the force is proportional to the effective mass the contact sees (diagexact): the law
+                         # holds within BODY_TOL while m_eff stays within BODY_TOL of the mass it was built for
+                         "built_for_m_eff_kg": cal.mass_kg,
+                         "m_eff_range_within_2pct_kg": [cal.mass_kg * (1 - BODY_TOL), cal.mass_kg * (1 + BODY_TOL)],
+                         "on_a_body": BODY_NOTE},
         "achieved": achieved,
         # converged: the optimiser's own stop; meets_target: the law holds within the stated tolerance
         "converged": cal.converged,

@@ -239,7 +239,9 @@ def prepare(model, body: str, scenario: Scenario | str, floor=None, keyframe: st
         if sc.kind == "keyframe":
             kid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, sc.name)
             if kid < 0:
-                raise HeadContactError(f"scenario {sc.text!r}: keyframe {sc.name!r} is not in the model")
+                keys = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_KEY, k) or f"#{k}" for k in range(model.nkey)]
+                raise HeadContactError(f"scenario {sc.text!r}: keyframe {sc.name!r} is not in the model; its keyframes: "
+                                       + (", ".join(keys) if keys else "none (add a <key> or use drop: or topple:)"))
             qpos, qvel = model.key_qpos[kid].copy(), model.key_qvel[kid].copy()
         else:
             qpos, qvel = _read_state(model, sc.name)

@@ -23,6 +23,7 @@ The world needs ``numSubSteps 0`` and ``contactSlop 0`` at ``timestep_s`` (set b
 from __future__ import annotations
 
 from hertz_head_drop.engines.law import law_stiffness
+from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 from hertz_head_drop.engines.pybullet.hertz_contact import HertzForce, HertzStiffness
 
 MODES = ("scheduled", "applied")
@@ -32,7 +33,7 @@ class PyBulletHeadContact:
     """The head link's floor contact held to the law (module docstring)."""
 
     def __init__(self, p, body: int, link: int, plane: int, subject: str = "11mo", surface: str = "aluminium",
-                 timestep_s: float = 1e-4, mode: str = "scheduled", k_N_per_m1p5: float | None = None,
+                 timestep_s: float = DEFAULT_TIMESTEP_S, mode: str = "scheduled", k_N_per_m1p5: float | None = None,
                  alpha_s_per_m: float = 0.0, physicsClientId: int = 0, configure: bool = True):
         if mode not in MODES:
             raise ValueError(f"PyBulletHeadContact mode {mode!r}; give one of {', '.join(MODES)}")
