@@ -804,6 +804,8 @@ def main(argv=None) -> int:
         return 2
     rows = pd.read_csv(Path(a.out) / "check.csv")
     d = rows[rows.stage.isin(rec["verdict_stages"]) & rows.metric.isin(GRADED)]
+    if rec.get("own_falls"):   # the isolated drop holds for that test only; the falls below are the user's model
+        print("isolated head (the certification-style drop; valid for that test only):")
     for _, r in d.iterrows():
         print(f"{r.stage:>11} {r.height_m:5.2f} m {r.metric:>20}: {r.model:10.4g} vs Hertz {r.hertz:10.4g} "
               f"({r.departure_pct:+8.2f} %, tol {r.tol_pct:g} %) {'PASS' if r['pass'] else 'FAIL'}")

@@ -382,3 +382,19 @@ def test_check_model_says_on_the_console_what_the_patch_changes(tmp_path, export
     assert r.returncode in (0, 1), r.stderr[-1000:]
     line = next(x for x in r.stdout.splitlines() if x.strip().startswith("patched "))
     assert "diagexact enabled (a global option" in line and "condim" in line and "priority" in line
+
+
+def test_whole_model_names_unnamed_geoms_by_the_users_own_index(tmp_path):
+    """Issue 23: the whole-model stage named MIMo's eyes "geom8, geom9", one off from the user's model
+    (the stage's own floor, added to the world, shifted every later index)."""
+    from hertz_head_drop.compare import check_model as cm
+    rec = cm.check(MIMO, "11mo", body="head", heights_m=[0.3], whole_model=True, impact_site="forehead",
+                   out=tmp_path)
+    user = mujoco.MjModel.from_xml_path(str(MIMO))
+    labels = [g for r in rec["whole_model"]["per_height"] for g in r["other_geoms"]]
+    unnamed = [g for g in labels if mujoco.mj_name2id(user, mujoco.mjtObj.mjOBJ_GEOM, g) < 0]
+    assert unnamed and all(g.startswith("geom#") for g in unnamed), unnamed
+    for g in unnamed:
+        i = int(g[5:])
+        assert mujoco.mj_id2name(user, mujoco.mjtObj.mjOBJ_GEOM, i) is None and user.geom_bodyid[i] != 0
+        assert user.geom_contype[i] or user.geom_conaffinity[i]

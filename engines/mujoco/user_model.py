@@ -761,6 +761,9 @@ def prepare_whole_model(head: IsolatedHead, timestep_s: float, gravity_mps2: flo
         if not r["named"]:
             sg.name = f"check_head_geom{k}"
         head_names.append(sg.name)
+    for i, sg in enumerate(spec.geoms):   # the other unnamed geoms by their index in the user's model (a floor
+        if not sg.name:                   # added to the world below would shift every later index by one)
+            sg.name = f"geom#{i}"
     jtypes = [int(model.jnt_type[j]) for j in range(model.njnt) if int(model.jnt_bodyid[j]) == root]
     if jtypes and jtypes != [int(mujoco.mjtJoint.mjJNT_FREE)] and head.model_path.suffix.lower() == ".urdf":
         fused = _urdf_root_link(head.model_path)
