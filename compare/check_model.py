@@ -814,15 +814,15 @@ def main(argv=None) -> int:
               f"{r['reference_peak_accel_g']:.4g} g), F/(k x^1.5) at the force peak {r['force_law_ratio_at_peak']:.4g}, "
               f"m_eff {r['m_eff_kg']:.4g} kg (head {r['head_mass_kg']:.4g} kg, whole model {r['total_mass_kg']:.4g} kg)")
     for key in ("applied", "applied_whole"):   # what the tool changed in the user's model, said on the console
-        a = rec.get(key)
-        if a and a.get("file"):
-            print(f"  patched {Path(a['file']).name}: head geoms {', '.join(a.get('geoms', []))} get solref "
-                  f"{a.get('solref')}, solimp {a.get('solimp')}, condim {a.get('condim')}"
-                  + (" (frictionless)" if a.get("condim") == 1 else "") + f", priority {a.get('priority')}"
+        ap_ = rec.get(key)
+        if ap_ and ap_.get("file"):
+            print(f"  patched {Path(ap_['file']).name}: head geoms {', '.join(ap_.get('geoms', []))} get solref "
+                  f"{ap_.get('solref')}, solimp {ap_.get('solimp')}, condim {ap_.get('condim')}"
+                  + (" (frictionless)" if ap_.get("condim") == 1 else "") + f", priority {ap_.get('priority')}"
                   + ("; diagexact enabled (a global option: every contact of the model now uses its exact effective "
-                     "mass)" if a.get("diagexact") else "")
-                  + (f"; timestep {a['model_timestep_s']:g} -> {a['patched_timestep_s']:g} s"
-                     if a.get("patched_timestep_s") and a.get("model_timestep_s") != a.get("patched_timestep_s")
+                     "mass)" if ap_.get("diagexact") else "")
+                  + (f"; timestep {ap_['model_timestep_s']:g} -> {ap_['patched_timestep_s']:g} s"
+                     if ap_.get("patched_timestep_s") and ap_.get("model_timestep_s") != ap_.get("patched_timestep_s")
                      else ""))
     for r in rec.get("own_falls", []):
         for su in r["setups"]:

@@ -379,7 +379,8 @@ def test_check_model_says_on_the_console_what_the_patch_changes(tmp_path, export
                         "chin_strike.xml"), "--body", "head", "--subject", "11mo", "--heights", "0.3", "--apply",
                         str(export_11mo), "--out", str(tmp_path)], capture_output=True, text=True,
                        env={"MPLBACKEND": "Agg", "PATH": "/usr/bin:/bin"})
-    assert r.returncode in (0, 1), r.stderr[-1000:]
+    assert r.returncode in (0, 1) and "Traceback" not in r.stderr, r.stderr[-1000:]
+    assert r.stdout.rstrip().splitlines()[-1].startswith("check_model: ")     # it ran to its verdict line
     line = next(x for x in r.stdout.splitlines() if x.strip().startswith("patched "))
     assert "diagexact enabled (a global option" in line and "condim" in line and "priority" in line
 

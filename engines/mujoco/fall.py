@@ -61,8 +61,8 @@ def parse_scenario(text: str) -> Scenario:
     s = str(text).strip()
     kind, _, rest = s.partition(":")
     kind = kind.lower()
-    usage = ("give drop:SITE:H (e.g. drop:lead:0.3), topple:back|forward|left|right[:DEG], keyframe:NAME or "
-             "state:FILE.json")
+    usage = ("give drop:SITE:H (e.g. drop:lead:0.3), topple:DIR[:DEG] (DIR back, forward, left or right), "
+             "keyframe:NAME or state:FILE.json")
     if kind == "drop":
         site, _, h = rest.partition(":")
         site = site.lower()
