@@ -153,13 +153,8 @@ def load(path, body: str, timestep_s: float | None, package_roots=None, floor=No
         notes.append(f"{model.nu} actuator(s) passive (actuation disabled): the body falls limp")
     model = spec.compile()
     if floor is None and not _has_plane(model):
-        ref = mujoco.MjSpec().worldbody.add_geom()   # MuJoCo's built-in geom defaults
-        fl = spec.worldbody.add_geom(name=ADDED_FLOOR, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[5, 5, 0.1])
-        for key in ("contype", "conaffinity", "condim", "priority", "solmix", "margin", "gap"):
-            setattr(fl, key, getattr(ref, key))
-        for key in ("friction", "solref", "solimp"):
-            setattr(fl, key, list(getattr(ref, key)))
-        fl.material = ""
+        from hertz_head_drop.engines.mujoco.user_model import add_default_plane
+        add_default_plane(spec, ADDED_FLOOR)
         notes.append(f"the model has no floor plane: one was added ({ADDED_FLOOR!r}, MuJoCo's default contact "
                      "parameters, z = 0); --floor names the model's own ground")
         model = spec.compile()

@@ -49,8 +49,8 @@ import numpy as np
 
 import mujoco
 
-from hertz_head_drop.engines.mujoco.hertz_contact import (HertzForce, MassScaledContact, deepest_point,
-                                                         effective_mass)
+from hertz_head_drop.engines.mujoco.hertz_contact import (HertzForce, MassScaledContact, contact_point_mass,
+                                                         deepest_point)
 from hertz_head_drop.errors import HHDError
 
 MODES = ("applied", "scaled")
@@ -283,15 +283,10 @@ class HeadContact:
     def _impact_alpha(self, data) -> None:
         """At a new touchdown: the normal speed and m_eff there, and alpha for the restitution."""
         m = self.model
-        mujoco.mj_kinematics(m, data)
-        mujoco.mj_comPos(m, data)
-        mujoco.mj_crb(m, data)
-        mujoco.mj_factorM(m, data)
-        _, p, _ = deepest_point(m, data, self.geoms, self.floor)
+        p, self.m_eff_kg = contact_point_mass(m, data, self.body, self.geoms, self.floor)
         jacp = np.zeros((3, m.nv))
         mujoco.mj_jac(m, data, jacp, None, p, self.body)
         self.impact_speed_mps = max(-float(jacp[2] @ data.qvel), 0.0)
-        self.m_eff_kg = effective_mass(m, data, self.body, p)
         if self.restitution is not None and self.alpha_fixed is None and self.impact_speed_mps > 0:
             from hertz_head_drop.engines.hertz.dissipative import exact_alpha
             g = float(-m.opt.gravity[2])

@@ -57,6 +57,17 @@ def effective_mass(model, data, body: int, point, normal=NORMAL) -> float:
     return 1.0 / inv if inv > 0 else math.inf
 
 
+def contact_point_mass(model, data, body: int, geoms: Sequence[int], floor: int) -> tuple[np.ndarray, float]:
+    """(the deepest head point, world m; the effective mass there, kg) at ``data``'s configuration
+    (runs the kinematics, composite inertia and mass-matrix factorisation it needs)."""
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    mujoco.mj_crb(model, data)
+    mujoco.mj_factorM(model, data)
+    _, p, _ = deepest_point(model, data, geoms, floor)
+    return p, effective_mass(model, data, body, p)
+
+
 def deepest_point(model, data, geoms: Sequence[int], floor: int) -> tuple[float, np.ndarray, int]:
     """(signed distance m, < 0 in penetration; the head point nearest the floor; its geom)."""
     best = (math.inf, np.zeros(3), -1)
@@ -152,12 +163,7 @@ class MassScaledContact:
 
     def update(self, data) -> float:
         m = self.model
-        mujoco.mj_kinematics(m, data)
-        mujoco.mj_comPos(m, data)
-        mujoco.mj_crb(m, data)
-        mujoco.mj_factorM(m, data)
-        _, p, _ = deepest_point(m, data, self.geoms, self.floor)
-        self.m_eff_kg = effective_mass(m, data, self.body, p)
+        p, self.m_eff_kg = contact_point_mass(m, data, self.body, self.geoms, self.floor)
         if self.share:
             self.n_contacts = max(contact_count(m, data, self.geoms, self.floor), 1)
         ref, imp = scaled_contact(self.solref, self.solimp, self.m_cal, self.m_eff_kg, self.n_contacts)

@@ -808,13 +808,7 @@ def prepare_whole_model(head: IsolatedHead, timestep_s: float, gravity_mps2: flo
         notes.append("whole_model: the head's <pair> with the model's floor re-made with the drop's plane ("
                      + ", ".join(o for o, _ in remake) + ")" + (" (left out of the force-law reference)"
                                                                  if reference else ""))
-    ref = mujoco.MjSpec().worldbody.add_geom()   # MuJoCo's built-in geom defaults, as the isolated drop's plane
-    fl = spec.worldbody.add_geom(name=WHOLE_MODEL_FLOOR, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[5, 5, 0.1])
-    for k in ("contype", "conaffinity", "condim", "priority", "solmix", "margin", "gap"):
-        setattr(fl, k, getattr(ref, k))
-    for k in ("friction", "solref", "solimp"):
-        setattr(fl, k, list(getattr(ref, k)))
-    fl.material = ""
+    add_default_plane(spec, WHOLE_MODEL_FLOOR)   # MuJoCo's built-in geom defaults, as the isolated drop's plane
     spec.option.timestep = float(timestep_s)
     spec.option.gravity = [0.0, 0.0, -gravity_mps2]
     if reference:
@@ -863,6 +857,19 @@ def prepare_whole_model(head: IsolatedHead, timestep_s: float, gravity_mps2: flo
     gids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n) for n in head_names]
     return WholeModel(m, bid, bname, root_name, root, gids, floor_id, qpos, va, np.asarray(head.ipos, float).copy(),
                       head.mass_kg, float(m.body_mass[bid]), float(m.body_subtreemass[root]), rot_deg, gap_m, notes)
+
+
+def add_default_plane(spec, name: str):
+    """A plane geom in the world with MuJoCo's built-in geom defaults (not the model's classes)."""
+    mujoco = _mj()
+    ref = mujoco.MjSpec().worldbody.add_geom()
+    fl = spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[5, 5, 0.1])
+    for k in ("contype", "conaffinity", "condim", "priority", "solmix", "margin", "gap"):
+        setattr(fl, k, getattr(ref, k))
+    for k in ("friction", "solref", "solimp"):
+        setattr(fl, k, list(getattr(ref, k)))
+    fl.material = ""
+    return fl
 
 
 def _name_body(sbody, bid: int) -> str:
