@@ -636,7 +636,9 @@ def report_md(rec: dict, rows: pd.DataFrame, fits: pd.DataFrame, falls=()) -> st
     for stage in rows.stage.unique():
         d = rows[rows.stage == stage]
         L += [f"## Pass/fail: {stage}" + (" (against the exact force-law contact in the same whole model; `hertz` "
-                                          "is that reference)" if stage == "whole_model" else ""),
+                                          "is that reference)" if stage == "whole_model" else
+                                          " (isolated head: the certification-style drop, valid for that test "
+                                          "only)"),
               "",
               md_table(d[["height_m", "metric", "unit", "model", "hertz", "departure_pct", "tol_pct", "pass",
                           "test_mean", "corridor_low", "corridor_high", "inside_corridor", "corridor_source"]]), ""]

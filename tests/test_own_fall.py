@@ -355,6 +355,9 @@ def test_the_verdict_is_about_the_users_model_when_the_head_is_attached(tmp_path
     assert rows[(rows.stage == "applied") & rows.metric.isin(["peak_accel_g"])]["pass"].all()   # isolated: PASS
     assert not rec["passed"]                                   # the pasted file fails in the whole body
     assert any("the head is attached" in n for n in rec["notes"])
+    report = (tmp_path / "h" / "report.md").read_text()
+    assert "## Pass/fail: applied (isolated head: the certification-style drop, valid for that test only)" in report
+    assert "## Your own falls" in report
     # a free head (nothing attached) is graded as before
     free = cm.check(ROOT / "tests" / "fixtures" / "chin_strike.xml", "11mo", body="head", heights_m=[0.3],
                     out=tmp_path / "f")
