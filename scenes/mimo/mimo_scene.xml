@@ -1,6 +1,8 @@
 <!-- MIMo, the 18-month infant model of trieschlab/MIMo (MIT, see LICENSE and SOURCE.md), in a
-     scene of hertz-head-drop's own: a plane floor named "floor" (MIMo's showroom defaults:
-     solref 0.005 1, solimp 0.95 0.99 0.001 0.5 1, condim 3), MIMo on a free joint, standing
+     scene of hertz-head-drop's own: a plane floor named "floor" standing for the surface
+     "aluminium" of scenes/registry (the paper's rigid plate: the law graded against is the age
+     group's k on it; the floor's own contact is MIMo's showroom default, solref 0.005 1,
+     solimp 0.95 0.99 0.001 0.5 1, condim 3), MIMo on a free joint, standing
      in its reference pose. timestep 1e-4 s resolves a head impact (MIMo's scenes use 5 ms,
      which cannot: a 9 ms pulse would be two steps). Keyframes name the poses of the falls the
      suite studies. -->
