@@ -188,6 +188,16 @@ def protocol_scene(a):
                          + (f"; the protocol's nominal head is {p.head_mass_kg:g} kg)" if p.head_mass_kg else ")"))
     registry.check_mass(a.mass)
     heights = [registry.check_height(h, a.allow_high, "--protocol heights") for h in p.heights_m]
+    miss = [r for r in (protocols.duration_rule_reach(p, a.mass, subject=a.subject) or []) if not r["reachable"]]
+    if miss:   # a contact tuned to the corridor would fail the protocol's duration rule by construction
+        r = miss[0]
+        raise SceneError(
+            f"--protocol {p.name}: no elastic Hertz head meets its duration rule (>= {p.duration_level_g:g} g for "
+            f"{p.duration_min_ms:g}-{p.duration_max_ms:g} ms): inside the {r['corridor_low_g']:g}-"
+            f"{r['corridor_high_g']:g} g corridor at {r['height_m']:g} m the exact pulse stays >= "
+            f"{p.duration_level_g:g} g for {r['duration_min_ms']:.2f}-{r['duration_max_ms']:.2f} ms for any mass "
+            "and k (peak and shape depend on k/m only), so an export would fail the protocol; grade a model with "
+            f"check-model --protocol {p.name}, or export for another protocol (check-model --protocol list)")
     k, rows = protocols.corridor_middle_k(p, a.mass, subject=a.subject)
     radius = a.radius if a.radius is not None else DEFAULT_PROTOCOL_RADIUS_M
     poisson = a.poisson if a.poisson is not None else DEFAULT_PROTOCOL_POISSON

@@ -13,7 +13,7 @@ import csv
 import math
 from dataclasses import dataclass, field
 
-from scipy import optimize
+from scipy import integrate, optimize
 
 from hertz_head_drop.engines.hertz import peaks_gravity
 from hertz_head_drop.scenes import G_MPS2, SceneError, registry
@@ -148,6 +148,44 @@ def k_for_peak(mass_kg: float, peak_g: float, height_m: float) -> float:
     f = lambda lk: hertz_peak_g(mass_kg, math.exp(lk), height_m) - peak_g  # noqa: E731
     lo, hi = (math.log(b) for b in K_BRACKET_N_PER_M1P5)
     return math.exp(optimize.brentq(f, lo, hi, xtol=1e-12, rtol=1e-12))
+
+
+def hertz_time_at_or_above_ms(mass_kg: float, k: float, height_m: float, level_g: float) -> float:
+    """Exact time (ms) the elastic Hertz drop's contact acceleration k x^1.5 / m (gravity kept)
+    lies at or above ``level_g``: twice the time from compression x_L = (m level / k)^(2/3) to the
+    maximum d, t = int dx / v(x) with v^2 = v0^2 + 2 g x - (4/5)(k/m) x^2.5 (x = d - u^2 removes
+    the endpoint singularity). Unfiltered."""
+    km, v0 = k / mass_kg, _v0(height_m)
+    d = float(peaks_gravity(mass_kg, k, v0, G_MPS2).max_compression_m)
+    x_l = (level_g * G_MPS2 / km) ** (2.0 / 3.0)
+    if x_l >= d:
+        return 0.0
+    v2 = lambda x: v0 * v0 + 2 * G_MPS2 * x - 0.8 * km * x ** 2.5  # noqa: E731
+    slope = 2 * km * d ** 1.5 - 2 * G_MPS2   # v^2 ~ slope u^2 near the maximum
+
+    def f(u):
+        return 2 * u / math.sqrt(max(v2(d - u * u), 1e-300)) if u > 0 else 2 / math.sqrt(slope)
+    half, _ = integrate.quad(f, 0.0, math.sqrt(d - x_l), epsabs=0.0, epsrel=1e-10, limit=200)
+    return 2e3 * half
+
+
+def duration_rule_reach(p: Protocol, mass_kg: float = 1.0, subject: str | None = None) -> list[dict] | None:
+    """Whether an elastic Hertz head inside the protocol's peak corridor can meet its duration
+    rule: per height, the exact time at or above the level (ms) at the corridor's low and high
+    ends and the smallest and largest over the corridor (k/m only decides peak and shape, so the
+    mass does not change the answer); None when the protocol has no duration rule."""
+    if p.duration_level_g is None:
+        return None
+    rows = []
+    for h in p.heights_m:
+        lo, hi, _ = p.corridor(h, subject)
+        durs = [hertz_time_at_or_above_ms(mass_kg, k_for_peak(mass_kg, a, h), h, p.duration_level_g)
+                for a in [lo + (hi - lo) * i / 20 for i in range(21)]]
+        rows.append({"height_m": h, "corridor_low_g": lo, "corridor_high_g": hi,
+                     "duration_at_low_ms": durs[0], "duration_at_high_ms": durs[-1],
+                     "duration_min_ms": min(durs), "duration_max_ms": max(durs),
+                     "reachable": bool(max(durs) >= p.duration_min_ms and min(durs) <= p.duration_max_ms)})
+    return rows
 
 
 def corridor_middle_k(p: Protocol, mass_kg: float, subject: str | None = None) -> tuple[float, list[dict]]:

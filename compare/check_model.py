@@ -812,15 +812,15 @@ def main(argv=None) -> int:
               f"{r['reference_peak_accel_g']:.4g} g), F/(k x^1.5) at the force peak {r['force_law_ratio_at_peak']:.4g}, "
               f"m_eff {r['m_eff_kg']:.4g} kg (head {r['head_mass_kg']:.4g} kg, whole model {r['total_mass_kg']:.4g} kg)")
     for key in ("applied", "applied_whole"):   # what the tool changed in the user's model, said on the console
-        a = rec.get(key)
-        if a and a.get("file"):
-            print(f"  patched {Path(a['file']).name}: head geoms {', '.join(a.get('geoms', []))} get solref "
-                  f"{a.get('solref')}, solimp {a.get('solimp')}, condim {a.get('condim')}"
-                  + (" (frictionless)" if a.get("condim") == 1 else "") + f", priority {a.get('priority')}"
+        ap = rec.get(key)
+        if ap and ap.get("file"):
+            print(f"  patched {Path(ap['file']).name}: head geoms {', '.join(ap.get('geoms', []))} get solref "
+                  f"{ap.get('solref')}, solimp {ap.get('solimp')}, condim {ap.get('condim')}"
+                  + (" (frictionless)" if ap.get("condim") == 1 else "") + f", priority {ap.get('priority')}"
                   + ("; diagexact enabled (a global option: every contact of the model now uses its exact effective "
-                     "mass)" if a.get("diagexact") else "")
-                  + (f"; timestep {a['model_timestep_s']:g} -> {a['patched_timestep_s']:g} s"
-                     if a.get("patched_timestep_s") and a.get("model_timestep_s") != a.get("patched_timestep_s")
+                     "mass)" if ap.get("diagexact") else "")
+                  + (f"; timestep {ap['model_timestep_s']:g} -> {ap['patched_timestep_s']:g} s"
+                     if ap.get("patched_timestep_s") and ap.get("model_timestep_s") != ap.get("patched_timestep_s")
                      else ""))
     for r in rec.get("own_falls", []):
         for su in r["setups"]:
@@ -834,13 +834,16 @@ def main(argv=None) -> int:
                   f"{dep['pulse_width_ms']:+.2f} %, compression {dep['max_compression_mm']:+.2f} %, HIC15 "
                   f"{dep['hic15']:+.2f} % vs the force law in that fall: {'PASS' if su['passed'] else 'FAIL'}")
     passed = rec["passed"]
+    word = "PASS" if passed else "FAIL"
     if proto is not None:
+        from hertz_head_drop.compare import protocols
         try:
             passed = _protocol_section(a, proto, rec) and passed
         except (SceneError, EngineError, ValueError, OSError) as e:
             print(_error_line(e), file=sys.stderr)
             return 2
-    print(f"check_model: {'PASS' if passed else 'FAIL'}; report {Path(a.out) / 'report.md'}")
+        word = protocols.verdict_word(rec["protocol"], passed)   # names the protocol's ungraded rules
+    print(f"check_model: {word}; report {Path(a.out) / 'report.md'}")
     return 0 if passed else 1
 
 
@@ -898,6 +901,7 @@ def _protocol_section(a, p, rec) -> bool:
 
 def _protocol_only(a, p) -> int:
     """--protocol without --subject: only the protocol's own grading (no infant Hertz law)."""
+    from hertz_head_drop.compare import protocols
     for opt in ("apply", "whole_model", "restitution"):
         if getattr(a, opt, None):
             raise CheckError(f"check_model: --{opt.replace('_', '-')} grades against an age group's law; "
@@ -907,7 +911,7 @@ def _protocol_only(a, p) -> int:
     io.write_csv(out / "protocol.csv", df)
     io.write_json(out / "check.json", {"passed": prec["passed"], "protocol": prec})
     io.write_text(out / "report.md", f"# Model check: `{Path(a.model).name}` against {p.name}\n\n" + "\n".join(lines) + "\n")
-    print(f"check_model: {'PASS' if prec['passed'] else 'FAIL'}; report {out / 'report.md'}")
+    print(f"check_model: {protocols.verdict_word(prec)}; report {out / 'report.md'}")
     return 0 if prec["passed"] else 1
 
 

@@ -273,9 +273,10 @@ def rules_frame(rec: dict):
                          for g in rec["per_height"] for r in g["rules"]])
 
 
-def verdict_word(rec: dict) -> str:
-    """PASS / FAIL on the graded rules, naming what was not graded."""
-    word = "PASS" if rec["passed"] else "FAIL"
+def verdict_word(rec: dict, passed: bool | None = None) -> str:
+    """PASS / FAIL on the graded rules, naming what was not graded (``passed``: the verdict to
+    word, default the protocol's own)."""
+    word = "PASS" if (rec["passed"] if passed is None else passed) else "FAIL"
     return word + (f" on the graded rules; not graded: {', '.join(rec['not_graded'])}" if rec["not_graded"] else "")
 
 
