@@ -194,15 +194,20 @@ def _test_departures(rep, eng_df) -> pd.DataFrame:
                 & rep.quantity.isin(GLANCE_METRICS)].drop_duplicates(["scenario", "quantity"])
         parts.append(pd.DataFrame({"engine": "hertz", "group": t.subject.map(_age_group), "metric": t.quantity,
                                    "dep_pct": t.gravity_vs_test_pct,
-                                   "in_corridor": t.in_corridor_gravity.where(t.test_sd.notna())}))
+                                   "in_corridor": t.in_corridor_gravity.where(t.test_sd.notna()), "table": t.table}))
     if eng_df is not None and len(eng_df):
         pat = "|".join(rf"^test \({x}\)$" for x in _TEST_TABLES)
         e = eng_df[eng_df.reference_kind.str.contains(pat) & eng_df.metric.isin(GLANCE_METRICS)]
         subj = e.case.map(lambda c: registry.scenario(c).head.name if c in registry.scenario_names() else c)
         parts.append(pd.DataFrame({"engine": e.engine, "group": subj.map(_age_group), "metric": e.metric,
-                                   "dep_pct": e.diff_pct, "in_corridor": e.in_corridor}))
+                                   "dep_pct": e.diff_pct, "in_corridor": e.in_corridor,
+                                   "table": e.reference_kind.str.extract(r"\((Table \d+)\)", expand=False)}))
     return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(
-        columns=["engine", "group", "metric", "dep_pct", "in_corridor"])
+        columns=["engine", "group", "metric", "dep_pct", "in_corridor", "table"])
+
+
+FRACTURED_TABLE = "Table 9"   # the 2 m drops: the paper's heads fractured (Table 9)
+FRACTURED_MARK = " (2 m)"
 
 
 def _pct(v: float) -> str:
@@ -216,14 +221,19 @@ def at_a_glance_md(rep, eng_df) -> str:
     from hertz_head_drop.compare.report import md_table
     dep = _test_departures(rep, eng_df)
     order = {"dummy": 0, "neonate": 1, "5mo": 2, "9mo": 3, "11mo": 4}
-    rows = []
+    rows, marked = [], False
     for (eng, grp), d in dep.groupby(["engine", "group"], sort=False):
         row = {"engine": eng, "age group": grp}
         for q, label in (("peak_accel_g", "peak acceleration"), ("pulse_width_ms", "pulse width")):
-            x = d[d.metric == q].dep_pct
+            dq = d[d.metric == q].dropna(subset=["dep_pct"])
+            x = dq.dep_pct
             row[f"{label}: N"] = str(len(x))
             row[f"{label}: median [%]"] = _pct(float(x.median())) if len(x) else ""
-            row[f"{label}: worst [%]"] = _pct(_signed_worst(x))
+            w = _pct(_signed_worst(x))
+            if len(x) and dq.loc[x.abs().idxmax(), "table"] == FRACTURED_TABLE:
+                w += FRACTURED_MARK
+                marked = True
+            row[f"{label}: worst [%]"] = w
         c = d.in_corridor.dropna()
         row["inside mean +- 1 SD"] = f"{int(c.astype(bool).sum())} of {len(c)}" if len(c) else "no SD"
         rows.append(row)
@@ -231,8 +241,14 @@ def at_a_glance_md(rep, eng_df) -> str:
     rows.sort(key=lambda r: (engines_sorted.index(r["engine"]), order.get(r["age group"], 9), r["age group"]))
     L = ["Signed departure from the infant test mean, (model / test - 1) x 100, over the test means of Tables 2 "
          "(Aprica dummy) and 5-9 (infants, all impact directions; Table 9's 2 m heads fractured). "
-         "`hertz` is the exact Hertz law with gravity during contact; the engines are tuned to it.", ""]
+         "`hertz` is the exact Hertz law with gravity during contact; the engines are tuned to it. "
+         "`inside mean +- 1 SD` counts the test means the paper prints with a standard deviation (the age group's "
+         "peak acceleration and pulse width at 15 and 30 cm, Tables 5-8; Tables 2 and 9 print none) and, of those, "
+         "how many the model lies inside (k of n); `no SD` where none has one.", ""]
     L += [md_table(pd.DataFrame(rows)) if rows else "(no test rows in this run)", ""]
+    if marked:
+        L += [f"`{FRACTURED_MARK.strip()}`: this worst is a 2 m drop ({FRACTURED_TABLE}), where the paper's heads "
+              "fractured: an elastic contact law is not expected to hold there.", ""]
     if eng_df is not None and len(eng_df):
         h = eng_df[(eng_df.reference_kind == "hertz") & eng_df.metric.isin(["peak_accel_g", "pulse_width_ms",
                                                                               "max_compression_mm"])]
@@ -266,15 +282,28 @@ def _cell(v) -> str:
     return "" if v is None else str(v)
 
 
+def _nested(v) -> bool:
+    """A record (a dict, or a list holding dicts): too long for a table cell."""
+    return isinstance(v, dict) or (isinstance(v, (list, tuple)) and any(isinstance(x, dict) for x in v))
+
+
 def params_md(params: list[dict]) -> str:
-    """One table per engine, only the columns that engine fills."""
+    """One table per engine, only the columns that engine fills. Records (per-height errors,
+    settings tried) are left to ``engine_parameters.json``, and so are the calibrations' wall
+    times (this machine's timing, not a result)."""
     from hertz_head_drop.compare.report import md_table
     df = pd.DataFrame(params)
     out = []
     for eng, d in df.groupby("engine", sort=False):
         d = d.dropna(axis=1, how="all").drop(columns=["engine", "surface", "subject"], errors="ignore")
+        left = [c for c in d.columns if c.endswith("wall_s") or d[c].map(_nested).any()]
+        d = d.drop(columns=left)
         cols = ["group"] + [c for c in d.columns if c != "group"]
         out += [f"### {eng}", "", md_table(d[cols].map(_cell)), ""]
+        if left:
+            out += [f"In `engine_parameters.json` only: {', '.join(f'`{c}`' for c in left)}"
+                    + (" (`*wall_s`: this machine's timing of the calibration, not a result)"
+                       if any(c.endswith("wall_s") for c in left) else "") + ".", ""]
     return "\n".join(out)
 
 

@@ -2,7 +2,8 @@
 
 Converts only the Markdown subset the report itself writes (headings, paragraphs,
 pipe tables, ``![alt](path)`` images, ``- `` lists, ``**bold**`` and ```code```), so
-no Markdown dependency is needed. A figure whose file is missing (its step failed) is
+no Markdown dependency is needed. A table of contents after the title links to every
+``##`` section (each gets an ``id`` from its text). A figure whose file is missing (its step failed) is
 shown as a visible note, never as a broken external link: the HTML references no file.
 """
 from __future__ import annotations
@@ -17,7 +18,18 @@ table{border-collapse:collapse;font-size:12px;margin:0.5em 0 1.2em;display:block
 th,td{border:1px solid #ccc;padding:2px 6px;text-align:right;white-space:nowrap}
 th{background:#f0f0f0}td:first-child,th:first-child{text-align:left}
 img{max-width:100%;border:1px solid #eee;margin:0.5em 0}code{background:#f4f4f4;padding:0 3px}
-.missing{color:#b00;font-style:italic}h1,h2{border-bottom:1px solid #ddd}"""
+.missing{color:#b00;font-style:italic}h1,h2{border-bottom:1px solid #ddd}
+nav.toc{border:1px solid #ddd;padding:0.3em 1em;margin:1em 0}nav.toc li{margin:0.1em 0}"""
+
+
+def _slug(text: str, taken: set) -> str:
+    """An HTML id from a heading's text (lower case, runs of other characters as '-'), unique."""
+    base = re.sub(r"[^a-z0-9]+", "-", re.sub(r"[`*]", "", text).lower()).strip("-") or "section"
+    slug, n = base, 2
+    while slug in taken:
+        slug, n = f"{base}-{n}", n + 1
+    taken.add(slug)
+    return slug
 
 
 def _inline(text: str) -> str:
@@ -51,6 +63,9 @@ def markdown_to_html(md: str, base_dir: Path, title: str = "hertz-head-drop repo
     lines = md.splitlines()
     i = 0
     para: list[str] = []
+    toc: list[str] = []
+    taken: set = set()
+    title_at = None   # the table of contents goes after the first h1
 
     def flush():
         if para:
@@ -66,7 +81,14 @@ def markdown_to_html(md: str, base_dir: Path, title: str = "hertz-head-drop repo
         elif m_h:
             flush()
             n = len(m_h.group(1))
-            body.append(f"<h{n}>{_inline(m_h.group(2))}</h{n}>")
+            if n == 2:
+                sid = _slug(m_h.group(2), taken)
+                toc.append(f'<li><a href="#{sid}">{_inline(m_h.group(2))}</a></li>')
+                body.append(f'<h2 id="{sid}">{_inline(m_h.group(2))}</h2>')
+            else:
+                body.append(f"<h{n}>{_inline(m_h.group(2))}</h{n}>")
+                if n == 1 and title_at is None:
+                    title_at = len(body)
         elif m_img:
             flush()
             body.append(_image(m_img.group(1), m_img.group(2), base_dir))
@@ -90,5 +112,7 @@ def markdown_to_html(md: str, base_dir: Path, title: str = "hertz-head-drop repo
             para.append(line.strip())
         i += 1
     flush()
+    if toc:
+        body.insert(title_at or 0, '<nav class="toc"><strong>Contents</strong><ul>' + "".join(toc) + "</ul></nav>")
     return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>"
             f"<style>{_CSS}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")

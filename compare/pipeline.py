@@ -48,15 +48,17 @@ def _progress(enabled: bool, msg: str) -> None:
 
 
 def summary_from_reproduction(rep: pd.DataFrame) -> pd.DataFrame:
-    """Hertz rows of summary.csv: both variants vs the paper's model value and the test mean."""
+    """Hertz rows of summary.csv: both variants vs the paper's model value and the test mean.
+    The impact direction is said one way, as the engine rows say it: the case is the scenario
+    and a direction other than "all" is in ``reference_kind``, e.g. "test (Table 13, vertex)"."""
     rows = []
     for _, r in rep.drop_duplicates(["scenario", "direction", "quantity", "table"]).iterrows():
-        case = r.scenario if r.direction == "all" else f"{r.scenario}:{r.direction}"
+        where = r.table if r.direction == "all" else f"{r.table}, {r.direction}"
         for eng, col in (("hertz", "ours_gravity"), ("hertz_eq1", "ours_eq1")):
             for kind, ref in (("paper_model", r.paper_model), (r.test_kind if isinstance(r.test_kind, str) else "test", r.test_mean)):
                 if pd.isna(ref):
                     continue
-                rows.append((case, eng, r.quantity, r[col], ref, f"{kind} ({r.table})", (r[col] / ref - 1) * 100))
+                rows.append((r.scenario, eng, r.quantity, r[col], ref, f"{kind} ({where})", (r[col] / ref - 1) * 100))
     df = pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
     return df.drop_duplicates(["case", "engine", "metric", "reference_kind"]).reset_index(drop=True)
 

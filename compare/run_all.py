@@ -4,7 +4,8 @@
                               [--restitution E [--damping-formula F]] [--verbose]
 
 Writes (atomically) ``summary.csv`` (tidy: case, engine, metric, value, reference,
-reference_kind, diff_pct), ``reproduction.csv``, ``model_building.csv``,
+reference_kind, diff_pct; an impact direction other than all is in reference_kind, as in
+"test (Table 13, vertex)"), ``reproduction.csv``, ``model_building.csv``,
 ``engine_rows.csv`` (every engine row vs Hertz, the infant corridors of Tables 5-9 and
 12-15 and Li et al.'s FE values), ``report.md``, the self-contained ``report.html``,
 ``figures/*.png`` and, last, ``manifest.json`` (status of every step).
