@@ -36,6 +36,7 @@ from hertz_head_drop.engines.metrics import curve_rms_pct, metrics  # noqa: E402
 from hertz_head_drop import engines, io  # noqa: E402
 from hertz_head_drop.calibration import params_file  # noqa: E402
 from hertz_head_drop.engines import EngineError, TimestepTooCoarseError  # noqa: E402
+from hertz_head_drop.engines.base import calibration_target_note  # noqa: E402
 from hertz_head_drop.engines.hertz import HertzEngine  # noqa: E402
 from hertz_head_drop.engines.hertz.dissipative import formula_note  # noqa: E402
 from hertz_head_drop.engines.hertz.fast import scene_metrics  # noqa: E402
@@ -135,6 +136,9 @@ def main(argv=None) -> int:
                 kind = "single-height" if len(hs) == 1 else "multi-height"
                 same = "" if a.calibrate_heights else " (the report's calibration for this case)"
                 out["calibration"] = f"{kind} fit over {', '.join(f'{h:g}' for h in hs)} m at dt {a.timestep:g} s{same}"
+                target = calibration_target_note(a.engine, params, hs)
+                if target:
+                    _warn(target, out)
                 note = getattr(backend, "single_height_note", "")
                 if len(hs) == 1 and note:
                     _warn(note, out)

@@ -123,6 +123,25 @@ def scene_heights(scenes) -> list[float]:
     return sorted({round(s.drop_height_m, 9) for s in scenes})
 
 
+def calibration_target_note(engine_name: str, params: dict, heights_m: Sequence[float]) -> str | None:
+    """One line when a calibration did not meet its target (``converged`` or ``meets_target``
+    false in ``params``): whether it converged and its worst error at the heights it was tuned
+    over, against its tolerance; None when it met it (or does not say)."""
+    if params.get("converged") is not False and params.get("meets_target") is not False:
+        return None
+    hs = sorted({float(h) for h in heights_m})
+    where = f"{hs[0]:g} m" if len(hs) == 1 else f"{', '.join(f'{h:g}' for h in hs)} m"
+    worst, tol = params.get("worst_err_pct"), params.get("tol_pct")
+    rest = (params.get("restitution") or {}) if isinstance(params.get("restitution"), dict) else {}
+    return (f"{engine_name}: the calibration used did not meet its target (converged: "
+            f"{str(params.get('converged')).lower()}): worst error "
+            + (f"{float(worst):.3g} %" if worst is not None else "not recorded") + f" at its tuned heights ({where})"
+            + (f", tolerance {float(tol):g} %" if tol is not None else "")
+            + (f"; worst restitution error {float(rest['worst_restitution_err']):.3g}"
+               if rest.get("worst_restitution_err") is not None else "")
+            + "; results at other heights can be worse")
+
+
 def params_used(doc: dict, scene) -> dict:
     """Provenance recorded when an exported file drives a scene: the file's engine version,
     timestep and mass, and whether that mass is the scene's."""

@@ -20,7 +20,7 @@ __version__ = "0.2.0"
 # scripts (``python compare/run_all.py``) run its own code; a wheel has them inside this folder.
 
 _API = ("drop_scene", "hertz", "simulate", "calibrate", "export", "check_model", "run_all", "metrics", "example_model",
-        "DropResult", "Calibration", "CalibrationRangeWarning", "DropScene", "Head", "Surface", "EngineSettings",
+        "DropResult", "Calibration", "CalibrationRangeWarning", "CalibrationTargetWarning", "DropScene", "Head", "Surface", "EngineSettings",
         "HeadContact", "check_fall")
 
 

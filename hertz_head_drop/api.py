@@ -24,12 +24,12 @@ from hertz_head_drop.calibration.export import export
 from hertz_head_drop.compare.check_model import check as check_model
 from hertz_head_drop.compare.pipeline import run as run_all
 from hertz_head_drop.engines import example_model
-from hertz_head_drop.engines.base import Engine, Trajectory
+from hertz_head_drop.engines.base import Engine, Trajectory, calibration_target_note
 from hertz_head_drop.engines.metrics import metrics
 from hertz_head_drop.scenes import DropScene, EngineSettings, Head, Surface, registry
 
 __all__ = ["drop_scene", "hertz", "simulate", "calibrate", "export", "check_model", "run_all", "metrics", "example_model",
-           "DropResult", "Calibration", "CalibrationRangeWarning", "DropScene", "Head", "Surface", "EngineSettings", "HeadContact", "check_fall"]
+           "DropResult", "Calibration", "CalibrationRangeWarning", "CalibrationTargetWarning", "DropScene", "Head", "Surface", "EngineSettings", "HeadContact", "check_fall"]
 
 
 def __getattr__(name: str):   # MuJoCo-only names, imported on first use
@@ -63,6 +63,10 @@ class CalibrationRangeWarning(UserWarning):
     """A calibration is used at a drop height outside the heights it was tuned over."""
 
 
+class CalibrationTargetWarning(UserWarning):
+    """A calibration did not meet its target (did not converge) at the heights it was tuned over."""
+
+
 @dataclass
 class Calibration:
     """An engine's contact tuned to the Hertz law of a group of scenes.
@@ -89,6 +93,12 @@ class Calibration:
             warnings.warn(note, CalibrationRangeWarning, stacklevel=2)
         tr = self.engine.simulate(scene)
         return DropResult(tr, metrics(tr), self.engine_name)
+
+    @property
+    def target_note(self) -> str | None:
+        """One line when this calibration did not meet its target: whether it converged and its
+        worst error at :attr:`heights_m` against its tolerance; None when it met it."""
+        return calibration_target_note(self.engine_name, self.params, self.heights_m)
 
     def height_note(self, scene: DropScene) -> str | None:
         """Why ``scene``'s drop height lies outside :attr:`heights_m` (one line), or None."""
@@ -136,5 +146,9 @@ def calibrate(scenes: DropScene | Sequence[DropScene], engine: str = "mujoco",
         raise ValueError("calibrate: give at least one scene")
     dt = float(timestep_s if timestep_s is not None else group[0].settings.timestep_s)
     eng, params = engines.backend(engine).tune(engine, group, dt)
-    return Calibration(engine, eng, params, tuple(sorted({float(s.drop_height_m) for s in group})))
+    cal = Calibration(engine, eng, params, tuple(sorted({float(s.drop_height_m) for s in group})))
+    if cal.target_note:
+        import warnings
+        warnings.warn(cal.target_note, CalibrationTargetWarning, stacklevel=2)
+    return cal
 

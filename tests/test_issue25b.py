@@ -135,3 +135,39 @@ def test_mujoco_targets_report_grades_no_wall_time(monkeypatch):
     assert "this machine" in text and "not a result" in text
     cost = [b for b in rep.blocks if not isinstance(b, str) and "max_rollouts" in b.columns][0]
     assert list(cost.within_rollout_budget) == ["yes", "yes"]
+
+
+# -- 4. damping: drop and the API say when the calibration used missed its target ------------
+def test_drop_says_the_damped_mujoco_calibration_missed_its_target(capsys):
+    require("mujoco")
+    import json
+    from hertz_head_drop.compare import drop
+    rc = drop.main(["--engine", "mujoco", "--subject", "9mo", "--height", "0.3", "--restitution", "0.75", "--json"])
+    cap = capsys.readouterr()
+    out = json.loads(cap.out)
+    p = out["parameters"]
+    assert rc == 0 and p["converged"] is False and p["worst_err_pct"] > p["tol_pct"]   # measured: 3.2 % > 2 %
+    lines = [w for w in cap.err.splitlines() if "did not meet its target" in w]
+    assert len(lines) == 1, cap.err
+    assert "converged: false" in lines[0] and f"worst error {p['worst_err_pct']:.3g} %" in lines[0]
+    assert "(0.15, 0.3, 2 m)" in lines[0] and f"tolerance {p['tol_pct']:g} %" in lines[0]
+    assert any("did not meet its target" in w for w in out["warnings"])
+    # the elastic calibration meets its target: nothing said
+    assert drop.main(["--engine", "mujoco", "--subject", "9mo", "--height", "0.3"]) == 0
+    assert "did not meet its target" not in capsys.readouterr().err
+
+
+def test_api_calibration_says_when_it_missed_its_target(monkeypatch):
+    import hertz_head_drop as hhd
+    from hertz_head_drop import engines
+    scenes = [hhd.drop_scene("9mo", height_m=h) for h in (0.15, 2.0)]
+    backend = engines.backend("hertz")
+    monkeypatch.setattr(type(backend), "tune", lambda self, name, group, dt: (
+        None, {"converged": False, "worst_err_pct": 3.21, "tol_pct": 2.0}), raising=False)
+    monkeypatch.setattr(engines, "backend", lambda name: backend)
+    with pytest.warns(hhd.CalibrationTargetWarning, match=r"converged: false\): worst error 3.21 % at its tuned "
+                                                          r"heights \(0.15, 2 m\), tolerance 2 %"):
+        cal = hhd.calibrate(scenes, engine="hertz")
+    assert "3.21 %" in cal.target_note
+    cal.params.update(converged=True)
+    assert cal.target_note is None

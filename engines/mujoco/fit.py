@@ -470,7 +470,8 @@ def tuned(scenes, timestep_s: float, restitution: float | None = None, damping_f
               "timestep_s": timestep_s, "mass_kg": cal.mass_kg, "contact_stiffness_N_per_m1.5": cal.stiffness_N_per_m1p5,
               "solref": [round(float(v), 6) for v in cal.solref], "solimp": [float(f"{v:.6g}") for v in cal.solimp],
               "converged": cal.converged, "rollouts": cal.rollouts, "fit_wall_s": round(cal.wall_s, 3),
-              "worst_err_pct": round(cal.worst_err_pct(), 3), "mujoco_version": cal.mujoco_version}
+              "worst_err_pct": round(cal.worst_err_pct(), 3), "tol_pct": cal.tol_pct,
+              "mujoco_version": cal.mujoco_version}
     if cal.restitution is not None:
         params["restitution"] = {k: cal.restitution[k] for k in ("target", "damping_formula", "D",
                                                                  "rebound_velocity_ratio", "worst_restitution_err")}
