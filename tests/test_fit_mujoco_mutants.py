@@ -548,7 +548,7 @@ def test_max_timestep_failed_runs_are_infinite():
 
 # ------------------------------------------------------------------------------ tuned (run_all's entry)
 TUNED_KEYS = {"engine", "subject", "surface", "mode", "timestep_s", "mass_kg", "contact_stiffness_N_per_m1.5",
-              "solref", "solimp", "converged", "rollouts", "fit_wall_s", "worst_err_pct", "mujoco_version"}
+              "solref", "solimp", "converged", "rollouts", "fit_wall_s", "worst_err_pct", "tol_pct", "mujoco_version"}
 
 
 def _check_tuned(eng, p, scenes, dt):
@@ -576,7 +576,7 @@ def test_tuned_single_height():
     scenes = [_scene("neonate", 0.3)]
     t0 = time.perf_counter()
     eng, p = fit.tuned(scenes, 5e-5)                                   # the scenes' 1e-4 is overridden
-    assert set(p) == TUNED_KEYS and p["mode"] == "single_height"
+    assert set(p) == TUNED_KEYS and p["mode"] == "single_height" and p["tol_pct"] == fit.TOL_SINGLE_PCT
     assert 0 < p["fit_wall_s"] <= time.perf_counter() - t0 + 5e-4
     assert _check_tuned(eng, p, scenes, 5e-5) <= 1.0
 
@@ -584,11 +584,12 @@ def test_tuned_single_height():
 def test_tuned_two_heights_and_restitution():
     scenes = [_scene("neonate", 0.6), _scene("neonate", 0.15), _scene("neonate", 0.6)]
     eng, p = fit.tuned(scenes, DT)
-    assert set(p) == TUNED_KEYS and p["mode"] == "multi_height"
+    assert set(p) == TUNED_KEYS and p["mode"] == "multi_height" and p["tol_pct"] == fit.TOL_MULTI_PCT
     assert _check_tuned(eng, p, scenes, DT) <= 2.0
     ap = [registry.drop("aprica", "aluminium", registry.APRICA_HEIGHT_M, settings=EngineSettings(timestep_s=DT))]
     eng, p = fit.tuned(ap, DT, restitution=0.75)
     assert set(p) == TUNED_KEYS | {"restitution"} and p["mode"] == "single_height"
+    assert p["tol_pct"] == fit.TOL_DISSIPATIVE_PCT
     r = p["restitution"]
     assert set(r) == {"target", "damping_formula", "D", "rebound_velocity_ratio", "worst_restitution_err"}
     assert (r["target"], r["damping_formula"]) == (0.75, "exact") and r["D"] == -eng.solref[1] > 0
