@@ -838,13 +838,16 @@ def main(argv=None) -> int:
                   f"{dep['pulse_width_ms']:+.2f} %, compression {dep['max_compression_mm']:+.2f} %, HIC15 "
                   f"{dep['hic15']:+.2f} % vs the force law in that fall: {'PASS' if su['passed'] else 'FAIL'}")
     passed = rec["passed"]
+    word = "PASS" if passed else "FAIL"
     if proto is not None:
+        from hertz_head_drop.compare import protocols
         try:
             passed = _protocol_section(a, proto, rec) and passed
         except (SceneError, EngineError, ValueError, OSError) as e:
             print(_error_line(e), file=sys.stderr)
             return 2
-    print(f"check_model: {'PASS' if passed else 'FAIL'}; report {Path(a.out) / 'report.md'}")
+        word = protocols.verdict_word(rec["protocol"], passed)   # names the protocol's ungraded rules
+    print(f"check_model: {word}; report {Path(a.out) / 'report.md'}")
     return 0 if passed else 1
 
 
@@ -902,6 +905,7 @@ def _protocol_section(a, p, rec) -> bool:
 
 def _protocol_only(a, p) -> int:
     """--protocol without --subject: only the protocol's own grading (no infant Hertz law)."""
+    from hertz_head_drop.compare import protocols
     for opt in ("apply", "whole_model", "restitution"):
         if getattr(a, opt, None):
             raise CheckError(f"check_model: --{opt.replace('_', '-')} grades against an age group's law; "
@@ -911,7 +915,7 @@ def _protocol_only(a, p) -> int:
     io.write_csv(out / "protocol.csv", df)
     io.write_json(out / "check.json", {"passed": prec["passed"], "protocol": prec})
     io.write_text(out / "report.md", f"# Model check: `{Path(a.model).name}` against {p.name}\n\n" + "\n".join(lines) + "\n")
-    print(f"check_model: {'PASS' if prec['passed'] else 'FAIL'}; report {out / 'report.md'}")
+    print(f"check_model: {protocols.verdict_word(prec)}; report {out / 'report.md'}")
     return 0 if prec["passed"] else 1
 
 
