@@ -29,10 +29,10 @@ def _head_ok(doc, subject):
     head = registry.subject(subject)
     assert (doc["mass_kg"], doc["radius_m"]) == (head.mass_kg, head.radius_m)
     # Eq. 2 from the record's own moduli (aluminium plate: flat, R = head radius); the table's k is
-    # printed to 0.1 N/m^1.5 from rounded moduli: measured 4e-6 relative for the neonate
+    # printed to 0.1 N/m^1.5, half a unit of which is 2.8e-7 of the neonate's k (measured 6.6e-8)
     inv = (1 - doc["head"]["poisson"] ** 2) / doc["head"]["modulus_Pa"] + \
         (1 - doc["surface_material"]["poisson"] ** 2) / doc["surface_material"]["modulus_Pa"]
-    assert doc["contact_stiffness_N_per_m1.5"] == pytest.approx(4 / 3 / inv * math.sqrt(head.radius_m), rel=2e-5)
+    assert doc["contact_stiffness_N_per_m1.5"] == pytest.approx(4 / 3 / inv * math.sqrt(head.radius_m), rel=2.8e-7)
 
 
 @pytest.fixture(scope="module")
