@@ -427,6 +427,15 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def _reference_law(hertz_kw: dict) -> str:
+    """The law of the Hertz column: elastic, or Hunt-Crossley for a restitution below 1."""
+    e = hertz_kw.get("restitution")
+    if e is None or float(e) == 1.0:
+        return "m x'' = m g - k x^1.5 (engines.hertz, gravity during contact)"
+    return (f"m x'' = m g - k x^1.5 (1 + alpha xdot) (Hunt-Crossley, restitution {float(e):g}, damping formula "
+            f"{hertz_kw.get('damping_formula', 'exact')}; engines.hertz.dissipative, gravity during contact)")
+
+
 def check(model_path, subject: str, body: str | None = None, geom: str | None = None, engine: str = "mujoco",
           heights_m=DEFAULT_HEIGHTS_M, surface: str = "aluminium", apply: str | None = None,
           out: str | Path = "results/check_model", tol_pct: float = 5.0, hic_tol_pct: float = 10.0,
@@ -570,7 +579,7 @@ def check(model_path, subject: str, body: str | None = None, geom: str | None = 
         "geometry": {**geo, "subject_radius_m": subj_head.radius_m,
                      "effective_radius_departure_pct": (r_eff / subj_head.radius_m - 1) * 100
                      if math.isfinite(r_eff) else math.inf},
-        "reference": {"law": "m x'' = m g - k x^1.5 (engines.hertz, gravity during contact)",
+        "reference": {"law": _reference_law(ck.hertz_kw),
                       "stiffness_N_per_m1p5": sc0.stiffness_N_per_m1p5, "mass_kg": head.mass_kg,
                       "stiffness_source": "age group's calibrated k (scenes.registry.drop on this surface)",
                       "effective_modulus_Pa": E_star,
