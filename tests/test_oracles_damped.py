@@ -146,3 +146,24 @@ def test_check_model_restitution_grades_against_the_damped_ode(tmp_path):
             assert abs(elastic[q] / want[q] - 1) > 2e-3          # and the elastic law is told apart
             assert r.departure_pct == pytest.approx((r.model / r.hertz - 1) * 100, abs=1e-6)
             assert bool(r["pass"]) == (abs(r.departure_pct) <= r.tol_pct)
+
+
+def test_check_model_restitution_record_names_the_damped_law(tmp_path):
+    """check.json and report.md say which law the Hertz column is: Hunt-Crossley with e < 1."""
+    require("mujoco")
+    from hertz_head_drop.compare import check_model as cm
+    s = registry.drop("9mo", "aluminium", 0.3, settings=EngineSettings(timestep_s=1e-4))
+    m, R = s.mass_kg, s.head.radius_m
+    I = 0.4 * m * R * R
+    path = tmp_path / "h.xml"
+    path.write_text(f"""<mujoco><option timestep="0.0001"/><worldbody><geom name="floor" type="plane" size="1 1 .1"/>
+<body name="head" pos="0 0 1"><freejoint/><inertial pos="0 0 0" mass="{m!r}" diaginertia="{I!r} {I!r} {I!r}"/>
+<geom name="head" type="sphere" size="{R!r}" condim="1" priority="1" solref="-80631 -58.712"
+ solimp="0.176741 0.5 0.118205 0.001 10.6812"/></body></worldbody></mujoco>""")
+    for e, damped in ((E, True), (None, False), (1.0, False)):
+        out = tmp_path / f"o{e}"
+        rec = cm.check(path, "9mo", body="head", heights_m=(0.3,), out=out, restitution=e)
+        law = json.loads((out / "check.json").read_text())["reference"]["law"]
+        assert law == rec["reference"]["law"]
+        assert ("(1 + alpha xdot)" in law) == damped and ("restitution 0.75" in law) == damped, law
+        assert law in (out / "report.md").read_text()
