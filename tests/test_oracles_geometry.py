@@ -27,6 +27,8 @@ def _surface_samples(s: Shape) -> np.ndarray:
     """Points densely covering the shape's surface (or a superset lying on it), shape frame."""
     if s.kind == "ellipsoid":
         return _sphere_dirs() * np.asarray(s.semi_axes_m)
+    if s.kind == "sphere":
+        return _sphere_dirs() * s.radius_m
     if s.kind == "capsule":   # Minkowski sum of the axis segment and a sphere: its lowest point is on the surface
         t = np.linspace(-s.half_length_m, s.half_length_m, 41)   # the ends included: the lowest point is over one
         u = _sphere_dirs(181, 360) * s.radius_m
@@ -62,14 +64,14 @@ def _brute(s: Shape, Rb: np.ndarray) -> tuple[float, np.ndarray]:
 def _shapes(seed):
     r = Rotation.random(random_state=seed).as_matrix()
     pos = np.array([0.01, -0.02, 0.03])
-    return [Shape("ellipsoid", pos, r, semi_axes_m=(0.07, 0.05, 0.04)),
+    return [Shape("ellipsoid", pos, r, semi_axes_m=(0.07, 0.05, 0.04)), Shape("sphere", pos, r, radius_m=0.06),
             Shape("capsule", pos, r, radius_m=0.03, half_length_m=0.05),
             Shape("cylinder", pos, r, radius_m=0.04, half_length_m=0.03),
             Shape("box", pos, r, half_extents_m=(0.06, 0.04, 0.025))]
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
-@pytest.mark.parametrize("kind", ["ellipsoid", "capsule", "cylinder", "box"])
+@pytest.mark.parametrize("kind", ["sphere", "ellipsoid", "capsule", "cylinder", "box"])
 def test_lowest_point_against_brute_force_over_the_sampled_surface(kind, seed):
     s = next(x for x in _shapes(seed) if x.kind == kind)
     Rb = Rotation.random(random_state=100 + seed).as_matrix()
@@ -85,7 +87,7 @@ def test_lowest_point_against_brute_force_over_the_sampled_surface(kind, seed):
     assert float((Rb @ p)[2]) == pytest.approx(z_bf, abs=tol_z)
     # the point itself: the sampled minimiser is within the grid's reach of it (the grid step
     # times the largest radius of curvature, ~ 2 pi / 720 x 0.07^2/0.04 m = 1.1 mm; a corner exactly)
-    assert np.linalg.norm(p - p_bf) <= (1.5e-3 if kind in ("ellipsoid", "capsule") else 1e-4)
+    assert np.linalg.norm(p - p_bf) <= (1.5e-3 if kind in ("sphere", "ellipsoid", "capsule") else 1e-4)
 
 
 def _head(Rb0):
