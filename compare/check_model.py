@@ -821,15 +821,15 @@ def main(argv=None) -> int:
               f"{r['reference_peak_accel_g']:.4g} g), F/(k x^1.5) at the force peak {r['force_law_ratio_at_peak']:.4g}, "
               f"m_eff {r['m_eff_kg']:.4g} kg (head {r['head_mass_kg']:.4g} kg, whole model {r['total_mass_kg']:.4g} kg)")
     for key in ("applied", "applied_whole"):   # what the tool changed in the user's model, said on the console
-        a = rec.get(key)
-        if a and a.get("file"):
-            print(f"  patched {Path(a['file']).name}: head geoms {', '.join(a.get('geoms', []))} get solref "
-                  f"{a.get('solref')}, solimp {a.get('solimp')}, condim {a.get('condim')}"
-                  + (" (frictionless)" if a.get("condim") == 1 else "") + f", priority {a.get('priority')}"
+        chg = rec.get(key)
+        if chg and chg.get("file"):
+            print(f"  patched {Path(chg['file']).name}: head geoms {', '.join(chg.get('geoms', []))} get solref "
+                  f"{chg.get('solref')}, solimp {chg.get('solimp')}, condim {chg.get('condim')}"
+                  + (" (frictionless)" if chg.get("condim") == 1 else "") + f", priority {chg.get('priority')}"
                   + ("; diagexact enabled (a global option: every contact of the model now uses its exact effective "
-                     "mass)" if a.get("diagexact") else "")
-                  + (f"; timestep {a['model_timestep_s']:g} -> {a['patched_timestep_s']:g} s"
-                     if a.get("patched_timestep_s") and a.get("model_timestep_s") != a.get("patched_timestep_s")
+                     "mass)" if chg.get("diagexact") else "")
+                  + (f"; timestep {chg['model_timestep_s']:g} -> {chg['patched_timestep_s']:g} s"
+                     if chg.get("patched_timestep_s") and chg.get("model_timestep_s") != chg.get("patched_timestep_s")
                      else ""))
     for r in rec.get("own_falls", []):
         for su in r["setups"]:
