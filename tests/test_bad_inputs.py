@@ -61,9 +61,9 @@ EXPECTED = {  # what: (error, message as docs/commands.md shows it; <tmp> is the
         ('SceneError', "EngineSettings.solver = 'lbfgs' is not a MuJoCo solver; valid: newton, cg, pgs"),
     'friction cone MuJoCo does not have':
         ('SceneError', "EngineSettings.cone = 'round' is not a MuJoCo cone; valid: elliptic, pyramidal"),
-    'fall scenario not understood':
+    'fall scenario not understood':   # the message's "|" read as "/" (bad_inputs._clean, for the Markdown table)
         ('exit 2', "check_model: scenario 'topple:up': direction 'up' is not one of back, forward, left, right; give "
-                   "drop:SITE:H (e.g. drop:lead:0.3), topple:back|forward|left|right[:DEG], keyframe:NAME or "
+                   "drop:SITE:H (e.g. drop:lead:0.3), topple:back/forward/left/right[:DEG], keyframe:NAME or "
                    "state:FILE.json"),
     "keyframe not in the user's model":
         ('exit 2', "check_model: scenario 'keyframe:sit': keyframe 'sit' is not in the model; its keyframes: none "
