@@ -1,6 +1,6 @@
 """The user's own fall in their own MuJoCo model: scenarios (initial states) and the rollout.
 
-Engines step, the physics analyses (``compare.own_fall``): :func:`rollout` returns the per-step
+Engines step, the physics analyses (``compare.own_fall``): :func:`rollout` (``.fall_rollout``) returns the per-step
 states of the head contact and nothing it derived.
 
 Scenarios (``check-model --scenario``, repeatable):
@@ -32,17 +32,16 @@ import mujoco
 
 from hertz_head_drop.engines.head_geometry import mat_to_quat
 from hertz_head_drop.engines.mujoco.head_contact import (HeadContactError, find_body, find_floor, geom_label,
-                                                         head_geoms, native_head_force)
-from hertz_head_drop.engines.mujoco.hertz_contact import deepest_point, effective_mass
+                                                         head_geoms)
+from hertz_head_drop.engines.mujoco.fall_rollout import FallStates, rollout  # noqa: F401  (the stepping, here too)
+from hertz_head_drop.engines.mujoco.hertz_contact import deepest_point  # noqa: F401  (fall.deepest_point)
 
 GAP_M = 1e-3                 # drop scenarios start the head this far above the floor
 REST_GAP_M = 2e-4            # topple scenarios set the lowest point this far above the floor
 TOPPLE_DEG = 10.0
 DIRECTIONS = ("back", "forward", "left", "right")
 SITES = ("lead", "crown", "forehead", "occiput", "left", "right", "underside")
-AFTER_PULSE_S = 0.005        # the rollout goes on this long after the head's first force pulse ends
 MAX_FALL_S = 3.0             # a fall whose head has not touched by then is reported as no head strike
-NEAR_M = 0.01               # m_eff is recorded while the head is this close to the floor
 
 
 @dataclass
@@ -182,11 +181,6 @@ def _pose(model, keyframe: str | None) -> tuple[np.ndarray, np.ndarray]:
     return model.key_qpos[k].copy(), model.key_qvel[k].copy()
 
 
-def _lowest(model, data, geoms, floor) -> float:
-    """The smallest signed distance of ``geoms`` to the floor, m."""
-    return deepest_point(model, data, geoms, floor)[0]
-
-
 def _colliding(model, floor: int) -> list[int]:
     from hertz_head_drop.engines.mujoco.head_contact import collides
     return [g for g in range(model.ngeom) if int(model.geom_bodyid[g]) != 0 and collides(model, g) and g != floor]
@@ -226,90 +220,101 @@ def prepare(model, body: str, scenario: Scenario | str, floor=None, keyframe: st
     if not geoms:
         raise HeadContactError(f"head body {body!r} and its subtree have no collision geom")
     fl = find_floor(model, floor)
-    d = mujoco.MjData(model)
-    root = _root_of(model, bid)
-    jf = _free_joint(model, root)
-    notes = []
-    if sc.kind in ("keyframe", "state"):
-        if sc.kind == "keyframe":
-            kid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, sc.name)
-            if kid < 0:
-                keys = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_KEY, k) or f"#{k}" for k in range(model.nkey)]
-                raise HeadContactError(f"scenario {sc.text!r}: keyframe {sc.name!r} is not in the model; its keyframes: "
-                                       + (", ".join(keys) if keys else "none (add a <key> or use drop: or topple:)"))
-            qpos, qvel = model.key_qpos[kid].copy(), model.key_qvel[kid].copy()
-        else:
-            qpos, qvel = _read_state(model, sc.name)
-        return Fall(model, qpos, qvel, bid, geoms, fl, sc, notes)
+    if sc.kind == "keyframe":
+        return Fall(model, *_keyframe_state(model, sc), bid, geoms, fl, sc, [])
+    if sc.kind == "state":
+        return Fall(model, *_read_state(model, sc.name), bid, geoms, fl, sc, [])
+    jf = _free_joint(model, _root_of(model, bid))
     if jf is None:
         raise HeadContactError(f"scenario {sc.text!r} moves the model as a whole; its root needs a free joint")
-    qa, va = int(model.jnt_qposadr[jf]), int(model.jnt_dofadr[jf])
     qpos, _ = _pose(model, keyframe)
+    if sc.kind == "drop":
+        qpos, qvel, notes = _drop_state(model, sc, bid, geoms, fl, jf, qpos, gravity_mps2)
+        return Fall(model, qpos, qvel, bid, geoms, fl, sc, notes, duration_s=1.0)
+    qpos, notes = _topple_state(model, sc, bid, fl, jf, qpos, keyframe)
+    return Fall(model, qpos, np.zeros(model.nv), bid, geoms, fl, sc, notes)
+
+
+def _keyframe_state(model, sc: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    kid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, sc.name)
+    if kid < 0:
+        keys = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_KEY, k) or f"#{k}" for k in range(model.nkey)]
+        raise HeadContactError(f"scenario {sc.text!r}: keyframe {sc.name!r} is not in the model; its keyframes: "
+                               + (", ".join(keys) if keys else "none (add a <key> or use drop: or topple:)"))
+    return model.key_qpos[kid].copy(), model.key_qvel[kid].copy()
+
+
+def _drop_state(model, sc: Scenario, bid: int, geoms, fl: int, jf: int, qpos, gravity_mps2):
+    """``drop:SITE:H``: turned rigidly about the centre of mass so SITE leads, the head GAP_M above
+    the floor, moving down so it touches at sqrt(2 g H). Returns (qpos, qvel, notes)."""
+    from hertz_head_drop.engines.user_model import impact_direction, rotation_onto
+    qa, va = int(model.jnt_qposadr[jf]), int(model.jnt_dofadr[jf])
+    root = _root_of(model, bid)
+    d = mujoco.MjData(model)
     d.qpos[:] = qpos
     mujoco.mj_forward(model, d)
-    every = _colliding(model, fl)
-    if sc.kind == "drop":
-        from hertz_head_drop.engines.user_model import impact_direction, rotation_onto
-        if sc.site == "lead":
-            Rh = d.xmat[bid].reshape(3, 3)
-            dvec = d.xipos[bid] - d.subtree_com[root]
-            if np.linalg.norm(dvec) < 1e-9:
-                R = np.eye(3)
-                notes.append("the head's centre is the model's centre of mass: dropped in its pose, not turned")
-            else:
-                R = rotation_onto(dvec, np.array([0.0, 0.0, -1.0]))
+    notes = []
+    down = np.array([0.0, 0.0, -1.0])
+    if sc.site == "lead":
+        dvec = d.xipos[bid] - d.subtree_com[root]
+        if np.linalg.norm(dvec) < 1e-9:
+            R = np.eye(3)
+            notes.append("the head's centre is the model's centre of mass: dropped in its pose, not turned")
         else:
-            _, dirn = impact_direction(sc.site)
-            R = rotation_onto(d.xmat[bid].reshape(3, 3) @ dirn, np.array([0.0, 0.0, -1.0]))
-        qpos = _set_rigid(model, qpos, qa, R, d.subtree_com[root].copy(), d)
-        d.qpos[:] = qpos
-        mujoco.mj_forward(model, d)
-        # the head's lowest point GAP_M above the floor
-        dz = _distance_to_floor(model, d, geoms, fl) - GAP_M
-        qpos[qa + 2] -= dz
-        d.qpos[:] = qpos
-        mujoco.mj_forward(model, d)
-        low_other = min((_distance_to_floor(model, d, [g], fl) for g in every if g not in geoms), default=math.inf)
-        if low_other < GAP_M:
-            notes.append(f"with {sc.site} leading another part is at {low_other * 1e3:.1f} mm from the floor, below the "
-                         "head: it may land first")
-        g = float(gravity_mps2 if gravity_mps2 is not None else -model.opt.gravity[2])
-        v2 = 2 * g * sc.height_m - 2 * g * GAP_M
-        if v2 <= 0:
-            raise HeadContactError(f"scenario {sc.text!r}: the height must exceed the {GAP_M * 1e3:g} mm start gap")
-        qvel = np.zeros(model.nv)
-        qvel[va + 2] = -math.sqrt(v2)
-        turn = math.degrees(math.acos(max(-1.0, min(1.0, (np.trace(R) - 1) / 2))))
-        notes.append(f"turned {turn:.1f} deg rigidly so the head's {sc.site} leads, falling from {sc.height_m:g} m")
-        return Fall(model, qpos, qvel, bid, geoms, fl, sc, notes, duration_s=1.0)
-    # topple: set on the lowest point, tilt about it, release at rest
-    z = _distance_to_floor(model, d, every, fl)
-    qpos[qa + 2] -= z - REST_GAP_M
+            R = rotation_onto(dvec, down)
+    else:
+        R = rotation_onto(d.xmat[bid].reshape(3, 3) @ impact_direction(sc.site)[1], down)
+    qpos = _set_rigid(model, qpos, qa, R, d.subtree_com[root].copy(), d)
+    d.qpos[:] = qpos
+    mujoco.mj_forward(model, d)
+    qpos[qa + 2] -= _distance_to_floor(model, d, geoms, fl) - GAP_M      # the head's lowest point GAP_M up
+    d.qpos[:] = qpos
+    mujoco.mj_forward(model, d)
+    low_other = min((_distance_to_floor(model, d, [g], fl) for g in _colliding(model, fl) if g not in geoms),
+                    default=math.inf)
+    if low_other < GAP_M:
+        notes.append(f"with {sc.site} leading another part is at {low_other * 1e3:.1f} mm from the floor, below the "
+                     "head: it may land first")
+    g = float(gravity_mps2 if gravity_mps2 is not None else -model.opt.gravity[2])
+    v2 = 2 * g * sc.height_m - 2 * g * GAP_M
+    if v2 <= 0:
+        raise HeadContactError(f"scenario {sc.text!r}: the height must exceed the {GAP_M * 1e3:g} mm start gap")
+    qvel = np.zeros(model.nv)
+    qvel[va + 2] = -math.sqrt(v2)
+    turn = math.degrees(math.acos(max(-1.0, min(1.0, (np.trace(R) - 1) / 2))))
+    notes.append(f"turned {turn:.1f} deg rigidly so the head's {sc.site} leads, falling from {sc.height_m:g} m")
+    return qpos, qvel, notes
+
+
+def _topple_state(model, sc: Scenario, bid: int, fl: int, jf: int, qpos, keyframe):
+    """``topple:DIR:DEG``: set on the lowest point, tilted DEG towards DIR about it (the root's +x is
+    forward, +y left), the lowest point REST_GAP_M above the floor. Returns (qpos, notes)."""
+    qa = int(model.jnt_qposadr[jf])
+    root = _root_of(model, bid)
+    d = mujoco.MjData(model)
+    every = _colliding(model, fl)
+    d.qpos[:] = qpos
+    mujoco.mj_forward(model, d)
+    qpos[qa + 2] -= _distance_to_floor(model, d, every, fl) - REST_GAP_M
     d.qpos[:] = qpos
     mujoco.mj_forward(model, d)
     fwd = d.xmat[root].reshape(3, 3)[:, 0].copy()
     fwd[2] = 0.0
-    if np.linalg.norm(fwd) < 1e-9:
-        fwd = np.array([1.0, 0, 0])
-    fwd /= np.linalg.norm(fwd)
+    fwd = fwd / np.linalg.norm(fwd) if np.linalg.norm(fwd) > 1e-9 else np.array([1.0, 0, 0])
     left = np.cross([0.0, 0.0, 1.0], fwd)
     towards = {"forward": fwd, "back": -fwd, "left": left, "right": -left}[sc.direction]
     axis = np.cross([0.0, 0.0, 1.0], towards)       # a positive turn about it moves the top towards DIR
-    # the pivot: the lowest point of the whole model (the support)
-    pts = []
     ft = np.zeros(6)
-    for gg in every:
+    pts = []
+    for gg in every:                                # the pivot: the model's lowest point (its support)
         dist = mujoco.mj_geomDistance(model, d, int(gg), int(fl), 10.0, ft)
         pts.append((dist, ft[:3].copy()))
-    pivot = min(pts, key=lambda t: t[0])[1]
-    qpos = _set_rigid(model, qpos, qa, _rot(axis, sc.tilt_deg), pivot, d)
+    qpos = _set_rigid(model, qpos, qa, _rot(axis, sc.tilt_deg), min(pts, key=lambda t: t[0])[1], d)
     d.qpos[:] = qpos
     mujoco.mj_forward(model, d)
-    z = _distance_to_floor(model, d, every, fl)
-    qpos[qa + 2] -= z - REST_GAP_M
-    notes.append(f"set on its lowest point, tilted {sc.tilt_deg:g} deg {sc.direction} about it, released at rest"
-                 + (f" (keyframe {keyframe!r})" if keyframe else " (reference pose qpos0)"))
-    return Fall(model, qpos, np.zeros(model.nv), bid, geoms, fl, sc, notes)
+    qpos[qa + 2] -= _distance_to_floor(model, d, every, fl) - REST_GAP_M
+    return qpos, [f"set on its lowest point, tilted {sc.tilt_deg:g} deg {sc.direction} about it, released at rest"
+                  + (f" (keyframe {keyframe!r})" if keyframe else " (reference pose qpos0)")]
 
 
 def _read_state(model, path) -> tuple[np.ndarray, np.ndarray]:
@@ -324,89 +329,6 @@ def _read_state(model, path) -> tuple[np.ndarray, np.ndarray]:
         raise HeadContactError(f"state file {str(path)!r}: qpos has {qpos.size} values and qvel {qvel.size}; the model "
                                f"has nq {model.nq} and nv {model.nv}")
     return qpos, qvel
-
-
-@dataclass
-class FallStates:
-    """Per-step states of the head contact (SI). Index i is the state before step i+1."""
-
-    t_s: np.ndarray
-    head_z_m: np.ndarray            # the head body's centre of mass (world z)
-    head_vz_mps: np.ndarray         # its vertical velocity
-    x_m: np.ndarray                 # penetration of the deepest head geom (> 0 inside the floor)
-    force_N: np.ndarray             # head-floor normal force over the step
-    geom_force_N: np.ndarray        # (n, n_head_geoms): each head geom's share
-    other_force_N: np.ndarray       # every other geom's floor force
-    m_eff_kg: np.ndarray            # effective mass at the deepest head point (NaN out of contact)
-    gravity_mps2: float
-    timestep_s: float
-    head_geoms: list[str]
-    contact: str
-    head_mass_kg: float
-    subtree_mass_kg: float
-    total_mass_kg: float
-
-
-def rollout(fall: Fall, contact=None, duration_s: float | None = None) -> FallStates:
-    """Step the fall from its initial state until ``AFTER_PULSE_S`` after the head's first force
-    pulse ends (or ``duration_s``): ``contact`` None steps the model's own contact with
-    ``mj_step``; a :class:`HeadContact` built on ``fall.model`` steps through ``contact.step``."""
-    m = fall.model
-    d = mujoco.MjData(m)
-    d.qpos[:] = fall.qpos
-    d.qvel[:] = fall.qvel
-    dt = float(m.opt.timestep)
-    g = float(-m.opt.gravity[2])
-    n_max = int(math.ceil(float(duration_s or fall.duration_s) / dt)) + 1
-    hid = fall.head_body
-    geoms = fall.head_geoms
-    cols = {gg: i for i, gg in enumerate(geoms)}
-    t, z, vz, x, F, Fo, me = (np.full(n_max, np.nan) for _ in range(7))
-    Fg = np.zeros((n_max, len(geoms)))
-    jac = np.zeros((3, m.nv))
-    started, ended_at, n_used = False, None, n_max
-    for i in range(n_max):
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
-        mujoco.mj_jac(m, d, jac, None, d.xipos[hid], hid)
-        t[i], z[i], vz[i] = d.time, d.xipos[hid][2], float(jac[2] @ d.qvel)
-        dist, p, _ = deepest_point(m, d, geoms, fall.floor)
-        x[i] = -dist if math.isfinite(dist) else -np.inf
-        if x[i] > -NEAR_M:   # near or in contact (a geom margin makes force before touch): the effective mass there
-            mujoco.mj_crb(m, d)
-            mujoco.mj_factorM(m, d)
-            me[i] = effective_mass(m, d, hid, p)
-        if contact is None:
-            mujoco.mj_step(m, d)
-            f, per, fo = native_head_force(m, d, geoms, fall.floor)
-        else:
-            contact.step(d)
-            f = contact.force(d)
-            _, per, fo = native_head_force(m, d, geoms, fall.floor)
-            if contact.mode == "applied":   # the law acts at the deepest geom
-                per = {contact.law_geom: f} if f > 0 else {}
-            else:
-                f = sum(per.values())
-        F[i], Fo[i] = f, fo
-        for gg, v in per.items():
-            Fg[i, cols[gg]] += v
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
-            raise HeadContactError(f"the fall {fall.scenario.text!r} went non-finite at t = {d.time:.4g} s")
-        if f > 0:
-            started = True
-        elif started and ended_at is None:
-            ended_at = i
-        if ended_at is not None and (i - ended_at) * dt >= AFTER_PULSE_S:
-            n_used = i + 1
-            break
-    sl = slice(0, n_used)
-    root = _root_of(m, hid)
-    from hertz_head_drop.engines.mujoco.head_contact import subtree_bodies
-    sub = sum(float(m.body_mass[b]) for b in subtree_bodies(m, hid))
-    return FallStates(t[sl], z[sl], vz[sl], x[sl], F[sl], Fg[sl], Fo[sl], me[sl], g, dt,
-                      [geom_label(m, gg) for gg in geoms],
-                      "native (the model's own contact)" if contact is None else f"HeadContact {contact.mode}",
-                      float(m.body_mass[hid]), sub, float(m.body_subtreemass[root]))
 
 
 def built_for_kg(model) -> float | None:
