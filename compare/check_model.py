@@ -856,7 +856,10 @@ def main(argv=None) -> int:
             print(_error_line(e), file=sys.stderr)
             return 2
         word = protocols.verdict_word(rec["protocol"], passed)   # names the protocol's ungraded rules
-    print(f"check_model: {word}; report {Path(a.out) / 'report.md'}")
+    held = [f"{r['scenario']}: {Path(su['metrics']['model_file']).name}" for r in rec.get("own_falls", [])
+            for su in r["setups"] if su["metrics"].get("verdict_setup") and su["passed"]]
+    print(f"check_model: {word}; report {Path(a.out) / 'report.md'}"
+          + (f" (the file that holds in each fall graded: {'; '.join(held)})" if held and passed else ""))
     return 0 if passed else 1
 
 

@@ -208,6 +208,7 @@ def check_fall(model_path, body: str, scenario: str, subject: str = "11mo", surf
             notes.extend(f"{name}: {n}" for n in contact.notes)
         st_ = fl.rollout(f_, contact)
         met = analyse(st_, k)
+        met["model_file"] = str(path)
         if keep_traces:
             traces[name] = accel_trace(st_, touchdown_s=ref.get("touchdown_s"))
         built = fl.built_for_kg(m_)

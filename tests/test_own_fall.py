@@ -402,3 +402,19 @@ def test_whole_model_names_unnamed_geoms_by_the_users_own_index(tmp_path):
         i = int(g[5:])
         assert mujoco.mj_id2name(user, mujoco.mjtObj.mjOBJ_GEOM, i) is None and user.geom_bodyid[i] != 0
         assert user.geom_contype[i] or user.geom_conaffinity[i]
+
+
+def test_a_pass_names_the_file_that_holds_in_each_fall(tmp_path, export_11mo):
+    """MIMo tipping back from sitting: the patch built for that fall meets the targets, and the verdict
+    line names that file (not the isolated patch, which fails there)."""
+    r = subprocess.run([sys.executable, str(ROOT / "compare" / "check_model.py"), str(MIMO), "--body", "head",
+                        "--subject", "11mo", "--heights", "0.3", "--apply", str(export_11mo), "--scenario",
+                        "topple:back", "--keyframe", "sitting", "--out", str(tmp_path)], capture_output=True, text=True,
+                       env={"MPLBACKEND": "Agg", "PATH": "/usr/bin:/bin"})
+    rec = json.loads((tmp_path / "check.json").read_text())
+    setups = {s["setup"]: s for s in rec["own_falls"][0]["setups"]}
+    assert setups["patched"]["passed"] is False and setups["patched_for_this_fall"]["passed"] is True
+    assert rec["passed"] and r.returncode == 0, r.stdout[-1500:]     # isolated test and that fall both hold
+    last = r.stdout.rstrip().splitlines()[-1]
+    assert last.endswith("(the file that holds in each fall graded: topple:back: "
+                         "mimo_scene_patched_topple_back.xml)"), last
