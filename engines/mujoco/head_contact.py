@@ -49,8 +49,7 @@ import numpy as np
 
 import mujoco
 
-from hertz_head_drop.engines.mujoco.hertz_contact import (HertzForce, MassScaledContact, contact_point_mass,
-                                                         deepest_point)
+from hertz_head_drop.engines.mujoco.hertz_contact import HertzForce, MassScaledContact, contact_point_mass
 from hertz_head_drop.errors import HHDError
 
 MODES = ("applied", "scaled")
@@ -256,6 +255,8 @@ class HeadContact:
                               "F = k x^1.5 (1 + alpha xdot) is applied at the deepest head point each step")
             self._law = HertzForce(model, self.body, self.geoms, self.floor, self.k,
                                    alpha_s_per_m if alpha_s_per_m is not None else 0.0)
+            if restitution is not None:
+                self._law.on_touch = self._impact_alpha
         else:
             if p is None or "solref" not in p:
                 raise HeadContactError("HeadContact mode 'scaled' needs params=EXPORT.json (a MuJoCo export: solref, "
@@ -271,7 +272,6 @@ class HeadContact:
                                              float(p["mass_kg"]))
             self.notes.append("diagexact is turned on (a global option: every contact of the model now uses the exact "
                               "effective mass); the head geoms' solref/solimp are rescaled for m_eff before each step")
-        self._in_contact = False
         self.m_eff_kg = math.nan
         self.alpha_s_per_m = float(alpha_s_per_m or 0.0)
         self.impact_speed_mps = math.nan
@@ -298,12 +298,7 @@ class HeadContact:
         """``nstep`` calls of ``mj_step`` with the head-floor force kept on the law."""
         for _ in range(int(nstep)):
             if self._law is not None:
-                dist = deepest_point(self.model, data, self.geoms, self.floor)[0]
-                touching = math.isfinite(dist) and dist < 0
-                if touching and not self._in_contact and self.restitution is not None:
-                    self._impact_alpha(data)
-                self._in_contact = touching
-                self._law.apply(data)
+                self._law.apply(data)     # a new touchdown calls _impact_alpha first (restitution)
             else:
                 self.m_eff_kg = self._scaled.update(data)
             mujoco.mj_step(self.model, data)

@@ -103,6 +103,8 @@ class HertzForce:
 
     Call :meth:`apply` before every ``mj_step``; it replaces its own previous contribution
     and leaves the rest of ``qfrc_applied`` alone. ``force_N``, ``x_m`` are the last values.
+    ``on_touch(data)``, if set, is called at a new touchdown (x > 0 after x <= 0), before the
+    force is computed, so that it may set ``alpha`` for that impact.
     """
 
     def __init__(self, model, body: int, geoms: Sequence[int], floor: int, k_N_per_m1p5: float,
@@ -113,6 +115,7 @@ class HertzForce:
         self.force_N = 0.0
         self.x_m = 0.0
         self.geom = -1              # the head geom the force acts on (the deepest)
+        self.on_touch = None
 
     def apply(self, data) -> float:
         m = self.model
@@ -123,6 +126,8 @@ class HertzForce:
         dist, p, self.geom = deepest_point(m, data, self.geoms, self.floor)
         x = -dist if math.isfinite(dist) else 0.0
         f = 0.0
+        if x > 0 and self.x_m <= 0 and self.on_touch is not None:
+            self.on_touch(data)
         if x > 0:
             xdot = -float(NORMAL @ (_jac_point(m, data, self.body, p) @ data.qvel))
             f = max(self.k * x ** 1.5 * (1.0 + self.alpha * xdot), 0.0)
