@@ -45,9 +45,19 @@ DEPARTURE_METRICS = ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "hi
 PATCH_MASS_TOL = 0.02       # a static patch's law holds while m_eff stays within 2 % of the mass it was built for
 
 
+def head_accel_g(st) -> np.ndarray:
+    """The head's acceleration along the floor normal, g: d(vz)/dt + g of its centre of mass, a
+    forward difference (the force in step i changes v_i into v_{i+1}); the last sample repeats."""
+    vz, g = st.head_vz_mps, st.gravity_mps2
+    a = np.empty_like(vz)
+    a[:-1] = np.diff(vz) / st.timestep_s + g
+    a[-1] = a[-2] if len(a) > 1 else 0.0
+    return a / g
+
+
 def analyse(st, k_N_per_m1p5: float) -> dict:
     """The head's first pulse in a fall (module docstring); ``st`` is ``engines.mujoco.fall.FallStates``."""
-    F, x, dt, g = st.force_N, st.x_m, st.timestep_s, st.gravity_mps2
+    F, x, dt = st.force_N, st.x_m, st.timestep_s
     on = np.flatnonzero(F > 0)
     out = {"contact": st.contact, "head_strike": bool(len(on)), "head_geoms": list(st.head_geoms),
            "head_body_mass_kg": st.head_mass_kg, "head_subtree_mass_kg": st.subtree_mass_kg,
@@ -60,13 +70,9 @@ def analyse(st, k_N_per_m1p5: float) -> dict:
     after = np.flatnonzero(F[j0:] <= 0)
     j1 = j0 + int(after[0]) if len(after) else len(F) - 1
     w = slice(j0, j1)
-    vz = st.head_vz_mps
-    a = np.empty_like(vz)
-    a[:-1] = np.diff(vz) / dt + g         # the force in step i changes v_i into v_{i+1}
-    a[-1] = a[-2] if len(a) > 1 else 0.0
-    a_g = a / g
+    a_g = head_accel_g(st)
     ipk = j0 + int(np.argmax(F[w]))
-    Fpk, xpk = float(F[ipk]), float(x[ipk])
+    Fpk = float(F[ipk])
     law = k_N_per_m1p5 * np.clip(x, 0.0, None) ** 1.5
     band = np.flatnonzero((F[w] > RATIO_BAND * Fpk) & (x[w] > 0)) + j0
     ratios = F[band] / law[band]
@@ -234,12 +240,10 @@ def accel_trace(st, touchdown_s=None, before_ms: float = 2.0, after_ms: float = 
     on = np.flatnonzero(st.force_N > 0)
     if touchdown_s is None:
         touchdown_s = float(st.t_s[on[0]]) if len(on) else float(st.t_s[-1])
-    a = np.empty_like(st.head_vz_mps)
-    a[:-1] = np.diff(st.head_vz_mps) / st.timestep_s + st.gravity_mps2
-    a[-1] = a[-2] if len(a) > 1 else 0.0
+    a_g = head_accel_g(st)
     t = (st.t_s - touchdown_s) * 1e3
     w = (t >= -before_ms) & (t <= after_ms)
-    return t[w], a[w] / st.gravity_mps2
+    return t[w], a_g[w]
 
 
 # -- check_model's scenario stage -----------------------------------------------------------
@@ -262,6 +266,8 @@ def scenario_stage(model_path, body: str, scenarios, subject: str, surface: str,
     if params is not None:
         setups["head_contact_scaled"] = (model_path, lambda m: HeadContact(m, body, params=params, mode="scaled",
                                                                            floor=floor, geoms=geoms, quiet=True))
+    from hertz_head_drop.engines.mujoco.fall import head_radii_m
+    radii = head_radii_m(model_path, body, package_roots)     # the user's head spheres, read once
     results = []
     for s in scenarios:
         more = None
@@ -276,8 +282,7 @@ def scenario_stage(model_path, body: str, scenarios, subject: str, surface: str,
         for su in [SetupResult("reference", r.reference)] + r.setups:
             top = max(su.metrics.get("impulse_share", {}).items(), key=lambda kv: kv[1], default=(None, 0))[0]
             if su.metrics.get("head_strike") and top is not None:
-                from hertz_head_drop.engines.mujoco.fall import head_radius_m
-                rad = head_radius_m(model_path, body, top, package_roots)
+                rad = radii.get(top, math.nan)
                 su.metrics["strain_pct_of_radius"] = su.metrics["max_compression_mm"] * 1e-3 / rad * 100
                 if su.metrics["max_compression_mm"] * 1e-3 > STRAIN_LIMIT * rad:
                     su.metrics.setdefault("notes", []).append(

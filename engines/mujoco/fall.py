@@ -337,14 +337,12 @@ def built_for_kg(model) -> float | None:
     return float(model.numeric_data[model.numeric_adr[i]]) if i >= 0 else None
 
 
-def head_radius_m(model_path, body: str, geom_label_: str, package_roots=None) -> float:
-    """Radius of a head sphere geom by its label (NaN when it is not a sphere)."""
+def head_radii_m(model_path, body: str, package_roots=None) -> dict[str, float]:
+    """Radius (m) of each head sphere geom, by label (the other head geoms are not spheres)."""
     from hertz_head_drop.engines.mujoco.user_model import load_mujoco_spec
     _, m = load_mujoco_spec(Path(model_path), package_roots)
-    for g in head_geoms(m, find_body(m, body)):
-        if geom_label(m, g) == geom_label_ and int(m.geom_type[g]) == int(mujoco.mjtGeom.mjGEOM_SPHERE):
-            return float(m.geom_size[g][0])
-    return math.nan
+    return {geom_label(m, g): float(m.geom_size[g][0]) for g in head_geoms(m, find_body(m, body))
+            if int(m.geom_type[g]) == int(mujoco.mjtGeom.mjGEOM_SPHERE)}
 
 
 def attached_count(model_path, body: str, own_geoms=None, package_roots=None) -> int:
