@@ -119,18 +119,24 @@ def test_drop_engine_reference_and_errors_are_the_damped_odes(capsys, engine):
     assert abs(d["rebound_velocity_ratio"] - E) < 0.02
 
 
-def test_check_model_restitution_grades_against_the_damped_ode(tmp_path):
-    require("mujoco")
-    from hertz_head_drop.compare import check_model as cm
+def _damped_9mo_head(tmp_path):
+    """(MJCF path, mass kg, k N/m^1.5): a free 9mo head with a damped MuJoCo contact (solref D > 0:
+    the report's damped calibration for 9mo, rounded)."""
     s = registry.drop("9mo", "aluminium", 0.3, settings=EngineSettings(timestep_s=1e-4))
     m, R, k = s.mass_kg, s.head.radius_m, s.stiffness_N_per_m1p5
     I = 0.4 * m * R * R
-    # a damped MuJoCo head (solref D > 0): the report's damped calibration for 9mo, rounded
     path = tmp_path / "h.xml"
     path.write_text(f"""<mujoco><option timestep="0.0001"/><worldbody><geom name="floor" type="plane" size="1 1 .1"/>
 <body name="head" pos="0 0 1"><freejoint/><inertial pos="0 0 0" mass="{m!r}" diaginertia="{I!r} {I!r} {I!r}"/>
 <geom name="head" type="sphere" size="{R!r}" condim="1" priority="1" solref="-80631 -58.712"
  solimp="0.176741 0.5 0.118205 0.001 10.6812"/></body></worldbody></mujoco>""")
+    return path, m, k
+
+
+def test_check_model_restitution_grades_against_the_damped_ode(tmp_path):
+    require("mujoco")
+    from hertz_head_drop.compare import check_model as cm
+    path, m, k = _damped_9mo_head(tmp_path)
     heights = (0.15, 0.3)
     cm.check(path, "9mo", body="head", heights_m=heights, out=tmp_path / "o", restitution=E)
     rows = pd.read_csv(tmp_path / "o" / "check.csv")
@@ -152,14 +158,7 @@ def test_check_model_restitution_record_names_the_damped_law(tmp_path):
     """check.json and report.md say which law the Hertz column is: Hunt-Crossley with e < 1."""
     require("mujoco")
     from hertz_head_drop.compare import check_model as cm
-    s = registry.drop("9mo", "aluminium", 0.3, settings=EngineSettings(timestep_s=1e-4))
-    m, R = s.mass_kg, s.head.radius_m
-    I = 0.4 * m * R * R
-    path = tmp_path / "h.xml"
-    path.write_text(f"""<mujoco><option timestep="0.0001"/><worldbody><geom name="floor" type="plane" size="1 1 .1"/>
-<body name="head" pos="0 0 1"><freejoint/><inertial pos="0 0 0" mass="{m!r}" diaginertia="{I!r} {I!r} {I!r}"/>
-<geom name="head" type="sphere" size="{R!r}" condim="1" priority="1" solref="-80631 -58.712"
- solimp="0.176741 0.5 0.118205 0.001 10.6812"/></body></worldbody></mujoco>""")
+    path, m, _ = _damped_9mo_head(tmp_path)
     for e, damped in ((E, True), (None, False), (1.0, False)):
         out = tmp_path / f"o{e}"
         rec = cm.check(path, "9mo", body="head", heights_m=(0.3,), out=out, restitution=e)

@@ -55,6 +55,14 @@ class Scenario:
     name: str = ""            # keyframe name or state file
 
 
+def _number(text: str) -> float:
+    """``text`` as a float, NaN when it is not a number (the caller names the value)."""
+    try:
+        return float(text)
+    except ValueError:
+        return math.nan
+
+
 def parse_scenario(text: str) -> Scenario:
     """``drop:SITE:H`` | ``topple:DIR[:DEG]`` | ``keyframe:NAME`` | ``state:FILE.json``."""
     s = str(text).strip()
@@ -67,10 +75,7 @@ def parse_scenario(text: str) -> Scenario:
         site = site.lower()
         if site not in SITES:
             raise HeadContactError(f"scenario {s!r}: site {site!r} is not one of {', '.join(SITES)}; {usage}")
-        try:
-            height = float(h)
-        except ValueError:
-            height = math.nan
+        height = _number(h)
         if not (height > 0 and math.isfinite(height)):
             raise HeadContactError(f"scenario {s!r}: drop height {h!r} must be a number of metres > 0 "
                                    "(e.g. drop:lead:0.3)")
@@ -80,10 +85,7 @@ def parse_scenario(text: str) -> Scenario:
         d = d.lower()
         if d not in DIRECTIONS:
             raise HeadContactError(f"scenario {s!r}: direction {d!r} is not one of {', '.join(DIRECTIONS)}; {usage}")
-        try:
-            tilt = float(deg) if deg else TOPPLE_DEG
-        except ValueError:
-            tilt = math.nan
+        tilt = _number(deg) if deg else TOPPLE_DEG
         if not (0 <= tilt < 90):
             raise HeadContactError(f"scenario {s!r}: tilt {deg!r} must be degrees in [0, 90) (e.g. topple:back:10)")
         return Scenario("topple", s, direction=d, tilt_deg=tilt)
