@@ -104,17 +104,29 @@ class Engine(Protocol):
         ...
 
 
+def require_steps(pulse_s: float, timestep_s: float, who: str, what: str, fix: str | None = None) -> None:
+    """The timestep-resolution rule, in one place (issue 24, rule 2): raise
+    :class:`TimestepTooCoarseError` when ``pulse_s / timestep_s < MIN_STEPS_PER_PULSE``.
+
+    ``who`` starts the message (the caller: "mujoco", "check_model"), ``what`` names the pulse
+    ("scene 'x'", "at 0.3 m"); ``fix`` replaces the default fix sentence (worded for the API:
+    ``EngineSettings(timestep_s <= LIMIT)``); the limit is ``pulse_s / MIN_STEPS_PER_PULSE``.
+    """
+    steps = pulse_s / timestep_s
+    if steps < MIN_STEPS_PER_PULSE:
+        limit = pulse_s / MIN_STEPS_PER_PULSE
+        raise TimestepTooCoarseError(
+            f"{who}: timestep {timestep_s:.3g} s gives only {steps:.1f} steps over the analytic Hertz pulse width "
+            f"{pulse_s * 1e3:.3f} ms {what}; at least {MIN_STEPS_PER_PULSE} are needed. "
+            + (fix or f"Fix: use EngineSettings(timestep_s <= {limit:.3g}) (e.g. 1e-4 s)."))
+
+
 def require_resolution(scene: DropScene, who: str) -> float:
     """Raise TimestepTooCoarseError when the scene's timestep gives fewer than MIN_STEPS_PER_PULSE
     steps over its exact Hertz pulse (gravity during contact); returns the pulse width, s."""
     from hertz_head_drop.engines.hertz.reference import pulse_and_compression
     tau, _ = pulse_and_compression(scene.mass_kg, scene.stiffness_N_per_m1p5, scene.v0_mps, scene.gravity_mps2)
-    dt = scene.settings.timestep_s
-    if tau / dt < MIN_STEPS_PER_PULSE:
-        raise TimestepTooCoarseError(
-            f"{who}: timestep {dt:.3g} s gives only {tau / dt:.1f} steps over the analytic Hertz pulse width "
-            f"{tau * 1e3:.3f} ms of scene {scene.name!r}; at least {MIN_STEPS_PER_PULSE} are needed. "
-            f"Fix: use EngineSettings(timestep_s <= {tau / MIN_STEPS_PER_PULSE:.3g}) (e.g. 1e-4 s).")
+    require_steps(tau, scene.settings.timestep_s, who, f"of scene {scene.name!r}")
     return tau
 
 
