@@ -154,6 +154,30 @@ def calibration_target_note(engine_name: str, params: dict, heights_m: Sequence[
             + "; results at other heights can be worse")
 
 
+def tune_record(eng, params: dict, scenes, tol_pct: float, restitution: float | None = None,
+                damping_formula: str = "exact") -> tuple[Any, dict]:
+    """A tune's ``(engine, params)`` completed with the tune role's keys (``engines/roles.py``):
+    ``tol_pct`` (the engine's stated target, when its fit does not record one), ``worst_err_pct``
+    (re-measured here when the fit records none: the worst |relative error| of peak, pulse width
+    and compression over ``scenes`` against the exact law, Hertz or Hunt–Crossley at
+    ``restitution``, rounded to 1e-3 %) and ``meets_target`` = worst <= tol, which is what a
+    claim of meeting the target rests on (``converged`` is the fit's own stopping test)."""
+    params = dict(params)
+    params.setdefault("tol_pct", float(tol_pct))
+    if params.get("worst_err_pct") is None:
+        from hertz_head_drop.engines.hertz.reference import HertzEngine
+        from hertz_head_drop.engines.metrics import metrics
+        ref = HertzEngine(contact_gravity=True, restitution=restitution, damping_formula=damping_formula)
+        worst = 0.0
+        for s in scenes:
+            m, mh = metrics(eng.simulate(s)), metrics(ref.simulate(s))
+            worst = max([worst] + [abs(m[q] / mh[q] - 1) * 100 for q in ("peak_accel_g", "pulse_width_ms",
+                                                                          "max_compression_mm")])
+        params["worst_err_pct"] = round(worst, 3)
+    params["meets_target"] = bool(float(params["worst_err_pct"]) <= float(params["tol_pct"]))
+    return eng, params
+
+
 def params_used(doc: dict, scene) -> dict:
     """Provenance recorded when an exported file drives a scene: the file's engine version,
     timestep and mass, and whether that mass is the scene's."""
@@ -199,21 +223,29 @@ class TargetsReport:
     blocks: list[Any]
 
 
-class EngineBackend:
-    """What one engine folder answers (scikit-learn style: the same calls for every engine).
+class RoleMissing(NotSupported, AttributeError):
+    """A call of a role the engine does not declare (an AttributeError too, so ``hasattr`` and
+    ``getattr(b, call, None)`` answer False / None instead of raising)."""
 
-    Subclasses set the class attributes and override the calls they support; the others
-    raise :class:`NotSupported` naming the engine. Simulator modules are imported inside
-    the calls, so that a missing simulator breaks only its own engine.
+
+class EngineBackend:
+    """What one engine folder answers: the calls of the roles it declares (issue 24, rule 1).
+
+    ``roles`` names them (``engines/roles.py``: simulate required; tune, export, user_model,
+    whole_model, bench, bench_calib optional) and the subclass implements every call of each.
+    There are no stubs: a call of an undeclared role is looked up here and raises
+    :class:`NotSupported` naming the engine (``offers(call_or_role)`` tells in advance).
+    Simulator modules are imported inside the calls, so that a missing simulator breaks only
+    its own engine; ``tests/test_engine_contract.py`` checks every registered engine.
     """
 
     name: str = ""                     # registry name (``--engine NAME``)
     label: str = ""                    # display name ("MuJoCo")
     simulator: str | None = None       # import name of the simulator package; None: pure Python
+    roles: tuple[str, ...] = ("simulate",)   # the roles this engine has (engines/roles.py)
     runs: tuple[str, ...] = ()         # tuned run names this engine provides (run_all, drop.py --engine)
     model_files: str = ""              # what check_model reads, e.g. "MJCF (.xml)"
     params_hint: str = ""              # how exported parameters are used, for messages
-    whole_model: bool = False          # check_model --whole-model supported
     reports_model_options: bool = False   # check_model's record lists the model's solver options
     apply_sets_timestep: bool = False     # a model patched by apply() carries the tuned timestep
     unavailable_reason: str = ""       # why available() is False, with the fix (for run_all's report)
@@ -224,11 +256,26 @@ class EngineBackend:
             if call in cls.__dict__:
                 setattr(cls, call, _requires_simulator(cls.__dict__[call]))
 
-    def offers(self, call: str) -> bool:
-        """True when this engine implements ``call`` (overrides the interface's default)."""
-        return getattr(type(self), call) is not getattr(EngineBackend, call)
+    def __getattr__(self, call: str):
+        # only reached when the attribute is not defined: a role call the engine lacks
+        from hertz_head_drop.engines.roles import ROLE_OF, ROLES
+        role = ROLE_OF.get(call)
+        if role is None:
+            raise AttributeError(f"{type(self).__name__!s} has no attribute {call!r}")
+        raise RoleMissing(ROLES[role].missing.format(engine=self.name, role=role))
 
-    # -- availability and provenance ------------------------------------------------------
+    def offers(self, what: str) -> bool:
+        """True when this engine has role ``what``, or the role that call ``what`` belongs to."""
+        from hertz_head_drop.engines.roles import ROLE_OF, ROLES
+        role = what if what in ROLES else ROLE_OF.get(what)
+        return role in self.roles
+
+    @property
+    def whole_model(self) -> bool:
+        """check_model --whole-model is supported (the whole_model role)."""
+        return "whole_model" in self.roles
+
+    # -- availability ----------------------------------------------------------------------
     def available(self) -> bool:
         """True when the simulator imports (checked without importing it)."""
         if self.simulator is None:
@@ -247,15 +294,7 @@ class EngineBackend:
             raise EngineUnavailable(f"engine {self.name!r} ({self.label or self.name}) is not available: {reason}"
                                     + (f"; or use another engine: {others}" if others else ""))
 
-    def version(self) -> str:
-        """The installed simulator's version string."""
-        raise NotSupported(f"engine {self.name!r} reports no version")
-
-    # -- simulate ------------------------------------------------------------------------
-    def engine(self, **kwargs) -> Engine:
-        """A configured :class:`Engine` (keyword arguments are the engine's own)."""
-        raise NotSupported(f"engine {self.name!r} builds no simulator")
-
+    # -- generic answers every engine has (not roles) ------------------------------------
     def simulate_many(self, scenes: Sequence[DropScene], nthread: int = 1, until_rebound: bool = False) -> list:
         """Trajectory (or the EngineError / ValueError raised) of every scene, in order, with
         the default engine. ``until_rebound`` lets an engine stop a drop once every metric is
@@ -269,66 +308,6 @@ class EngineBackend:
                 out.append(e)
         return out
 
-    # -- calibrate -----------------------------------------------------------------------
-    def tune(self, run: str, scenes: Sequence[DropScene], timestep_s: float) -> tuple[Engine, dict]:
-        """Calibrate run ``run`` to the Hertz law shared by ``scenes`` at ``timestep_s``.
-
-        Fits every height among the scenes jointly (one height: single-height mode) and
-        returns the tuned engine and the parameters (engine names). A fit that misses its
-        tolerance is still returned, with ``converged: False``, so that it is reported.
-        """
-        raise NotSupported(f"engine {self.name!r} has no tuned contact")
-
-    def targets(self) -> TargetsReport:
-        """The calibration-target tables of the full run_all report."""
-        raise NotSupported(f"engine {self.name!r} has no calibration targets")
-
-    # -- export and read back ------------------------------------------------------------
-    def export(self, subject: str, timestep_s: float, heights_m: Sequence[float], out_dir,
-               max_evaluations: int | None = None) -> dict:
-        """Calibrate for ``subject`` at ``heights_m`` and write the files users paste into
-        their models (JSON plus the engine's own format) into ``out_dir``; returns the record."""
-        raise NotSupported(f"engine {self.name!r} has no export")
-
-    def check_params(self, doc: dict, number: Callable[[str], Any]) -> None:
-        """Validate an exported parameter file's engine-specific entries: ``number("a.b")``
-        returns the finite number (list) at that key or raises the loader's one-line error;
-        raise ValueError(message) for anything else wrong (the loader adds the fix)."""
-
-    def engine_for_params(self, doc: dict, scene: DropScene) -> tuple[Engine, dict]:
-        """An engine that runs ``scene`` with an exported file's parameters, and those used."""
-        raise NotSupported(f"engine {self.name!r} reads no parameter files")
-
-    # -- a user's model (check_model) ----------------------------------------------------
-    def isolate(self, path, body: str | None = None, geom: str | None = None, mass_kg: float | None = None):
-        """The head of a user's model as an :class:`engines.user_model.IsolatedHead`."""
-        raise NotSupported(f"check_model: engine {self.name!r} cannot read a user's model")
-
-    def simulate_head(self, head, height_m: float, timestep_s: float, gravity_mps2: float, duration_s: float,
-                      contact_override: dict | None = None) -> Trajectory:
-        """Drop an isolated head from ``height_m`` onto a plane and return its trajectory."""
-        raise NotSupported(f"check_model: engine {self.name!r} cannot drop a user's head")
-
-    def apply(self, head, params: dict, out_dir, heights_m: Sequence[float]) -> tuple[Any, dict, list[str]]:
-        """Patch exported parameters into the user's model: (patched file, record, notes)."""
-        raise NotSupported(f"check_model: engine {self.name!r} cannot patch a user's model")
-
-    def apply_whole(self, head, params: dict, out_dir, heights_m: Sequence[float], timestep_s: float,
-                    gravity_mps2: float) -> tuple[Any, dict, list[str]]:
-        """Patch exported parameters for the whole model's head-leading impact (--whole-model)."""
-        raise NotSupported(f"check_model: --whole-model is not available for engine {self.name!r}")
-
-    def prepare_whole(self, head, timestep_s: float, gravity_mps2: float, reference: bool = False):
-        """The user's whole model, ready to drop with the head leading (--whole-model);
-        ``reference``: with the native head-floor contact off, for the exact force law."""
-        raise NotSupported(f"check_model: --whole-model is not available for engine {self.name!r}")
-
-    def simulate_whole(self, whole, height_m: float, gravity_mps2: float, duration_s: float,
-                       hertz_k: float | None = None):
-        """(head trajectory, effective-mass record) of one whole-model drop; ``hertz_k``: the
-        exact force law F = k x^1.5 instead of the native contact (the in-engine reference)."""
-        raise NotSupported(f"check_model: --whole-model is not available for engine {self.name!r}")
-
     def example_models(self) -> dict[str, Any]:
         """Third-party model files that come with the engine's package: name -> path."""
         return {}
@@ -336,15 +315,6 @@ class EngineBackend:
     def report_notes(self) -> list[str]:
         """Sentences the check_model report adds about this engine's set-up."""
         return []
-
-    # -- benchmark -----------------------------------------------------------------------
-    def bench_pair(self, scene: DropScene):
-        """(suite drop, bare engine loop) callables for the per-drop overhead benchmark, or None."""
-        return None
-
-    def bench_calibration(self, scene: DropScene, heights_m: Sequence[float]) -> dict | None:
-        """One calibration's cost record (mode, simulations, wall_s, worst error) for bench."""
-        return None
 
 
 def _installed_engines() -> list[str]:

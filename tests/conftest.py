@@ -10,10 +10,12 @@ from hertz_head_drop.engines.base import EngineBackend
 class _FakeBackend(EngineBackend):
     """An engine defined by one tuning function: (scenes, timestep_s) -> (engine, params)."""
 
+    roles = ("simulate", "tune")
+
     def __init__(self, name, tune):
         self.name, self.runs, self._tune = name, (name,), tune
 
-    def tune(self, run, scenes, timestep_s):
+    def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact"):
         return self._tune(scenes, timestep_s)
 
 

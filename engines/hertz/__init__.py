@@ -26,6 +26,7 @@ class HertzBackend(EngineBackend):
     name = "hertz"
     label = "exact Hertz"
     simulator = None
+    roles = ("simulate",)
 
     def version(self) -> str:
         from importlib.metadata import version

@@ -14,16 +14,16 @@ The simulator is imported only inside the calls below.
 """
 from __future__ import annotations
 
-from hertz_head_drop.engines.base import EngineBackend, params_used
+from hertz_head_drop.engines.base import EngineBackend, NotSupported, params_used, tune_record
 
 
 class MujocoBackend(EngineBackend):
     name = "mujoco"
     label = "MuJoCo"
     simulator = "mujoco"
+    roles = ("simulate", "tune", "targets", "export", "user_model", "whole_model", "bench", "bench_calib")
     runs = ("mujoco",)
     model_files = "MJCF (.xml)"
-    whole_model = True
     reports_model_options = True      # the check record lists the model's <option> values
     apply_sets_timestep = True        # a patched model carries the timestep the contact was tuned at
     # measured (tmp script over neonate, 5mo, 9mo, 11mo at dt 1e-4 s, MuJoCo 4.0.1): shown wherever a one-height fit is offered
@@ -50,10 +50,11 @@ class MujocoBackend(EngineBackend):
         from hertz_head_drop.engines.mujoco.batch import simulate_batch
         return simulate_batch(scenes, nthread=nthread, until_rebound=until_rebound)
 
-    def tune(self, run, scenes, timestep_s, **dissipation):
-        """``dissipation``: optional restitution / damping_formula (Hunt–Crossley target)."""
+    def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact"):
+        """``restitution`` e < 1: the Hunt–Crossley target (engines/hertz/dissipative.py)."""
         from hertz_head_drop.engines.mujoco.fit import tuned
-        return tuned(scenes, timestep_s, **dissipation)
+        eng, params = tuned(scenes, timestep_s, restitution=restitution, damping_formula=damping_formula)
+        return tune_record(eng, params, scenes, params["tol_pct"])
 
     def targets(self):
         from hertz_head_drop.engines.mujoco.targets import report
@@ -83,6 +84,7 @@ class MujocoBackend(EngineBackend):
         return isolate_mujoco(path, body=body, geom=geom, mass_kg=mass_kg, package_roots=package_roots)
 
     def simulate_head(self, head, height_m, timestep_s, gravity_mps2, duration_s, contact_override=None):
+        _no_override(self.name, contact_override)
         from hertz_head_drop.engines.mujoco.user_model import simulate_mujoco
         return simulate_mujoco(head, height_m, timestep_s, gravity_mps2, duration_s)
 
@@ -126,6 +128,12 @@ class MujocoBackend(EngineBackend):
     def bench_calibration(self, scene, heights_m):
         from hertz_head_drop.engines.mujoco.bench import calibration_cost
         return calibration_cost(scene, heights_m)
+
+
+def _no_override(engine: str, contact_override) -> None:
+    if contact_override is not None:   # the head drops with the model's own contact; say so, never ignore it
+        raise NotSupported(f"engine {engine!r}: simulate_head takes no contact_override; patch the model "
+                           "with apply() instead")
 
 
 def _recal_notes(rec: dict) -> list[str]:

@@ -14,13 +14,14 @@ run_all names the engine it skipped and why. The simulator is imported only insi
 """
 from __future__ import annotations
 
-from hertz_head_drop.engines.base import EngineBackend, params_used
+from hertz_head_drop.engines.base import EngineBackend, NotSupported, params_used, tune_record
 
 
 class OpensimBackend(EngineBackend):
     name = "opensim"
     label = "OpenSim"
     simulator = "opensim"
+    roles = ("simulate", "tune", "export", "user_model", "bench")
     runs = ("opensim",)
     model_files = "OpenSim (.osim)"
     reports_model_options = False
@@ -38,7 +39,8 @@ class OpensimBackend(EngineBackend):
 
     def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact"):
         from hertz_head_drop.engines.opensim.fit import tuned
-        return tuned(scenes, timestep_s, restitution, damping_formula)
+        eng, params = tuned(scenes, timestep_s, restitution, damping_formula)
+        return tune_record(eng, params, scenes, params["tol_pct"])
 
     def export(self, subject, timestep_s, heights_m, out_dir, max_evaluations=None, **kw):
         """``max_evaluations`` is not used: the law is native and the integrator ladder is short."""
@@ -63,11 +65,16 @@ class OpensimBackend(EngineBackend):
         used.update(eng.params(scene))
         return eng, used
 
-    def isolate(self, path, body=None, geom=None, mass_kg=None):
+    def isolate(self, path, body=None, geom=None, mass_kg=None, package_roots=None):
+        """``package_roots`` is accepted for the role's signature and not needed: an ``.osim``
+        names its geometry files relative to the model, with no ``package://`` URIs."""
         from hertz_head_drop.engines.opensim.user_model import isolate_opensim
         return isolate_opensim(path, body=body, geom=geom, mass_kg=mass_kg)
 
     def simulate_head(self, head, height_m, timestep_s, gravity_mps2, duration_s, contact_override=None):
+        if contact_override is not None:   # the head drops with the model's own force; never ignore an override
+            raise NotSupported(f"engine {self.name!r}: simulate_head takes no contact_override; patch the model "
+                               "with apply() instead")
         from hertz_head_drop.engines.opensim.user_model import simulate_opensim
         return simulate_opensim(head, height_m, timestep_s, gravity_mps2, duration_s)
 

@@ -14,13 +14,14 @@ The simulator is imported only inside the calls below.
 """
 from __future__ import annotations
 
-from hertz_head_drop.engines.base import EngineBackend, params_used
+from hertz_head_drop.engines.base import EngineBackend, tune_record, params_used
 
 
 class PybulletBackend(EngineBackend):
     name = "pybullet"
     label = "PyBullet"
     simulator = "pybullet"
+    roles = ("simulate", "tune", "targets", "export", "user_model", "bench", "bench_calib")
     runs = ("pybullet", "pybullet_scheduled")
     model_files = "URDF (.urdf)"
     reports_model_options = False
@@ -37,11 +38,17 @@ class PybulletBackend(EngineBackend):
         return PybulletEngine(**kwargs)
 
     def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact"):
-        from hertz_head_drop.engines.pybullet.fit import tuned, tuned_dissipative, tuned_scheduled
+        """The stated target is the export's (``export.TARGET_TOL_PCT``, 2 %; dissipative
+        ``fit.TOL_DISSIPATIVE_PCT``): a least-squares fit has no tolerance of its own, and the
+        schedule's error is re-measured (``base.tune_record``)."""
+        from hertz_head_drop.engines.pybullet.export import TARGET_TOL_PCT
+        from hertz_head_drop.engines.pybullet.fit import TOL_DISSIPATIVE_PCT, tuned, tuned_dissipative, tuned_scheduled
         if restitution is not None and restitution != 1.0:  # Hunt-Crossley target (engines/hertz/dissipative.py)
-            return tuned_dissipative(scenes, timestep_s, restitution, damping_formula,
-                                     scheduled_mode=run == "pybullet_scheduled")
-        return (tuned_scheduled if run == "pybullet_scheduled" else tuned)(scenes, timestep_s)
+            eng, params = tuned_dissipative(scenes, timestep_s, restitution, damping_formula,
+                                            scheduled_mode=run == "pybullet_scheduled")
+            return tune_record(eng, params, scenes, TOL_DISSIPATIVE_PCT, restitution, damping_formula)
+        eng, params = (tuned_scheduled if run == "pybullet_scheduled" else tuned)(scenes, timestep_s)
+        return tune_record(eng, params, scenes, TARGET_TOL_PCT)
 
     def targets(self):
         from hertz_head_drop.engines.pybullet.targets import report
