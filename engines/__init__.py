@@ -11,7 +11,7 @@ from __future__ import annotations
 import importlib
 
 from hertz_head_drop.engines.base import (Engine, EngineBackend, EngineError, EngineUnavailable, NotSupported,
-                                          TargetsReport, TimestepTooCoarseError, Trajectory)
+                                          TargetsReport, TimestepTooCoarseError, Trajectory, UnknownEngineError)
 
 # registry name -> engine folder. Adding an engine = one folder + one line here. A value may
 # also be an EngineBackend instance (an engine defined at run time: tests, plug-ins).
@@ -34,7 +34,7 @@ def backend(name: str) -> EngineBackend:
             b = backend(eng)
             if name in b.runs:
                 return b
-        raise ValueError(f"unknown engine {name!r}; available: {', '.join(run_names())}")
+        raise UnknownEngineError(f"unknown engine {name!r}; available: {', '.join(run_names())}")
     where = REGISTRY[name]
     return where if isinstance(where, EngineBackend) else importlib.import_module(where).BACKEND
 
@@ -66,9 +66,9 @@ def example_model(name: str):
     for b in backends(available_only=True):
         found.update(b.example_models())
     if name not in found:
-        raise ValueError(f"unknown example model {name!r}; available: {', '.join(found) or '(none installed)'}")
+        raise UnknownEngineError(f"unknown example model {name!r}; available: {', '.join(found) or '(none installed)'}")
     return found[name]
 
 
 __all__ = ["example_model", "Engine", "EngineBackend", "EngineError", "EngineUnavailable", "NotSupported", "REGISTRY", "TargetsReport",
-           "TimestepTooCoarseError", "Trajectory", "backend", "backends", "engine_names", "get_engine", "run_names"]
+           "TimestepTooCoarseError", "Trajectory", "UnknownEngineError", "backend", "backends", "engine_names", "get_engine", "run_names"]

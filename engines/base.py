@@ -187,6 +187,10 @@ def params_used(doc: dict, scene) -> dict:
             "mass_matches": math.isclose(m_file, scene.mass_kg, rel_tol=1e-6)}
 
 
+class UnknownEngineError(EngineError, ValueError):
+    """An engine or run name that no registered engine provides (the message lists them)."""
+
+
 class NotSupported(EngineError, ValueError):
     """The engine does not offer this call (the message names what to use instead)."""
 

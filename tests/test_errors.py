@@ -16,16 +16,25 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_user_facing_errors_share_the_root_and_keep_their_bases():
     from hertz_head_drop.calibration.params_file import ParamsFileError
     from hertz_head_drop.calibration.protocols import ProtocolError
-    from hertz_head_drop.engines import EngineError, EngineUnavailable, NotSupported, TimestepTooCoarseError
+    from hertz_head_drop.engines import (EngineError, EngineUnavailable, NotSupported, TimestepTooCoarseError,
+                                         UnknownEngineError)
     from hertz_head_drop.engines.user_model import CheckError
     from hertz_head_drop.scenes import SceneError
     from hertz_head_drop.scenes.registry import ImplausibleHeightError
     bases = {SceneError: ValueError, ImplausibleHeightError: ValueError, ProtocolError: ValueError,
              EngineError: RuntimeError, TimestepTooCoarseError: ValueError, NotSupported: ValueError,
              EngineUnavailable: RuntimeError, CheckError: ValueError, ParamsFileError: ValueError,
-             io.OutputNotWritable: OSError}
+             io.OutputNotWritable: OSError, UnknownEngineError: ValueError}
     for cls, builtin in bases.items():
         assert issubclass(cls, HHDError) and issubclass(cls, builtin), cls
+
+
+def test_an_unknown_engine_is_a_suite_error_naming_the_engines():
+    from hertz_head_drop import engines
+    with pytest.raises(HHDError, match=r"unknown engine 'bullet'; available: hertz, mujoco"):
+        engines.backend("bullet")
+    with pytest.raises(HHDError, match=r"unknown example model 'mimi'"):
+        engines.example_model("mimi")
 
 
 def test_errors_module_imports_nothing_of_the_suite():
