@@ -1,0 +1,70 @@
+"""Rules 5 and 10 of docs/architecture.md, enforced over the whole tree: module and function
+sizes, thin commands, argparse only in the command layer, and the import layering including
+``tools/`` and ``tests/`` (nothing shipped imports them).
+
+Sizes are physical lines, measured by ``tools/sizes.py`` (a function from its ``def`` to its last
+line, nested functions counted on their own too)."""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+from tools import sizes
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# the command layer: each module is a command (parse, one API call, print), plus the console entry
+COMMANDS = ("compare/drop.py", "compare/run_all.py", "compare/check_model.py", "compare/sweep.py",
+            "compare/bench.py", "compare/bad_inputs.py", "calibration/export.py", "hertz_head_drop/cli.py")
+COMMAND_LIMIT = 100
+
+
+def _imports(path: Path) -> list[str]:
+    out = []
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            out += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.append(node.module)
+    return out
+
+
+def test_no_shipped_module_is_over_400_lines():
+    m = sizes.measure()
+    big = {n: k for n, k in m["modules"].items() if k > sizes.MODULE_LIMIT}
+    assert not big, big
+
+
+def test_no_shipped_function_is_over_60_lines():
+    m = sizes.measure()
+    long = {n: k for n, k in m["functions"].items() if k > sizes.FUNCTION_LIMIT}
+    assert not long, long
+
+
+def test_every_command_is_under_100_lines():
+    long = {c: n for c in COMMANDS if (n := len((ROOT / c).read_text().splitlines())) >= COMMAND_LIMIT}
+    assert not long, long
+
+
+def test_only_the_command_layer_imports_argparse():
+    bad = [str(p.relative_to(ROOT)) for p in sizes.modules()
+           if "argparse" in _imports(p) and str(p.relative_to(ROOT)) not in COMMANDS + ("hertz_head_drop/options.py",)]
+    assert not bad, bad
+
+
+def test_nothing_shipped_imports_the_tests_or_the_tools():
+    bad = [f"{p.relative_to(ROOT)}: {m}" for p in sizes.modules() for m in _imports(p)
+           if m.split(".")[0] in ("tests", "tools")]
+    assert not bad, bad
+
+
+def test_the_size_limits_can_fail():
+    """The measure the limits rest on sees a long function and a long module (an oracle for the
+    counter: a hand-written source of known size)."""
+    import tempfile
+    body = "def f():\n" + "    x = 1\n" * 70 + "    return x\n\n\nclass C:\n    def g(self):\n        return 2\n"
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "m.py"
+        p.write_text(body)
+        assert dict(sizes.functions(p)) == {"f": 72, "C.g": 2}
+        assert len(p.read_text().splitlines()) == 77
