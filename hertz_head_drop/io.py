@@ -94,7 +94,7 @@ def check_writable(out_dir: Path) -> Path:
         probe.close()
     except OSError as e:
         raise OutputNotWritable(f"output directory {str(out_dir)!r} is not writable ({e.strerror}); "
-                                "choose another with --out DIR") from None
+                                "choose another with out_dir=DIR") from None
     return out_dir
 
 
@@ -150,7 +150,8 @@ def run_command(main, argv=None) -> int:
         print(INTERRUPTED_MSG, file=sys.stderr)
         return 130
     except HHDError as e:
-        print(f"error: {' '.join(str(e).split())}", file=sys.stderr)
+        from hertz_head_drop.flags import for_command_line
+        print(f"error: {for_command_line(' '.join(str(e).split()))}", file=sys.stderr)
         return 2
     except BrokenPipeError:
         if not _stdout_closed():    # a broken pipe of something else (a worker): not ours to hide
