@@ -12,7 +12,7 @@ import pytest
 from tests.helpers import require
 
 from hertz_head_drop.compare import check_model as cm
-from hertz_head_drop.engines.mujoco.user_model import isolate_mujoco
+from hertz_head_drop.engines.mujoco.isolate import isolate_mujoco
 from hertz_head_drop.engines.pybullet.user_model import isolate_pybullet
 
 pybullet_data = require("pybullet_data")

@@ -13,7 +13,7 @@ from tests.helpers import require
 
 mujoco = require("mujoco")
 
-from hertz_head_drop.engines.mujoco.user_model import calibrate_for_mass  # noqa: E402
+from hertz_head_drop.engines.mujoco.patch import calibrate_for_mass  # noqa: E402
 from hertz_head_drop.scenes import registry  # noqa: E402
 
 SOLREF = [-80630.985155, -58.71221]          # a damped 9mo class (the report's e = 0.75 fit, rounded)

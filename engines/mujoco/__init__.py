@@ -79,18 +79,19 @@ class MujocoBackend(EngineBackend):
         return MujocoEngine(solref=solref, solimp=solimp), used
 
     def isolate(self, path, body=None, geom=None, mass_kg=None, package_roots=None):
-        from hertz_head_drop.engines.mujoco.user_model import isolate_mujoco
+        from hertz_head_drop.engines.mujoco.isolate import isolate_mujoco
         return isolate_mujoco(path, body=body, geom=geom, mass_kg=mass_kg, package_roots=package_roots)
 
     def simulate_head(self, head, height_m, timestep_s, gravity_mps2, duration_s, contact_override=None):
-        from hertz_head_drop.engines.mujoco.user_model import simulate_mujoco
+        from hertz_head_drop.engines.mujoco.isolate import simulate_mujoco
         return simulate_mujoco(head, height_m, timestep_s, gravity_mps2, duration_s)
 
     def apply(self, head, params, out_dir, heights_m):
         """The patched model for the isolated head's impact: re-calibrated at the effective mass
         its contact sees at touchdown, with diagexact (engines.mujoco.user_model.apply_mujoco)."""
         from pathlib import Path
-        from hertz_head_drop.engines.mujoco.user_model import apply_mujoco, isolated_effective_mass
+        from hertz_head_drop.engines.mujoco.effective_mass import isolated_effective_mass
+        from hertz_head_drop.engines.mujoco.patch import apply_mujoco
         patched = Path(out_dir) / f"{Path(head.model_path).stem}_patched.xml"
         m_eff = isolated_effective_mass(head)
         rec = apply_mujoco(head, params, patched, m_eff, impact="isolated head")
@@ -99,8 +100,9 @@ class MujocoBackend(EngineBackend):
     def apply_whole(self, head, params, out_dir, heights_m, timestep_s, gravity_mps2):
         """The patched model for the whole model's head-leading impact (its own effective mass)."""
         from pathlib import Path
-        from hertz_head_drop.engines.mujoco.user_model import (apply_mujoco, prepare_whole_model, whole_effective_mass,
-                                                               whole_strike_rot)
+        from hertz_head_drop.engines.mujoco.effective_mass import whole_effective_mass, whole_strike_rot
+        from hertz_head_drop.engines.mujoco.patch import apply_mujoco
+        from hertz_head_drop.engines.mujoco.whole_model import prepare_whole_model
         patched = Path(out_dir) / f"{Path(head.model_path).stem}_patched_whole.xml"
         wm = prepare_whole_model(head, timestep_s, gravity_mps2)
         rec = apply_mujoco(head, params, patched, whole_effective_mass(wm, head), impact="whole model, head leading",
@@ -108,11 +110,11 @@ class MujocoBackend(EngineBackend):
         return patched, rec, _recal_notes(rec)
 
     def prepare_whole(self, head, timestep_s, gravity_mps2, reference=False):
-        from hertz_head_drop.engines.mujoco.user_model import prepare_whole_model
+        from hertz_head_drop.engines.mujoco.whole_model import prepare_whole_model
         return prepare_whole_model(head, timestep_s, gravity_mps2, reference=reference)
 
     def simulate_whole(self, whole, height_m, gravity_mps2, duration_s, hertz_k=None):
-        from hertz_head_drop.engines.mujoco.user_model import simulate_whole_mujoco
+        from hertz_head_drop.engines.mujoco.whole_drop import simulate_whole_mujoco
         return simulate_whole_mujoco(whole, height_m, gravity_mps2, duration_s, hertz_k=hertz_k)
 
     def report_notes(self):

@@ -131,7 +131,7 @@ def load(path, body: str, timestep_s: float | None, package_roots=None, floor=No
          keyframe: str | None = None) -> tuple[object, list[str]]:
     """Compile the user's model for a fall: the root gets a free joint if it has none; the
     timestep is set when asked (said in the notes); actuators are passive. Returns (model, notes)."""
-    from hertz_head_drop.engines.mujoco.user_model import load_mujoco_spec
+    from hertz_head_drop.engines.mujoco.model_file import load_mujoco_spec
     spec, model = load_mujoco_spec(Path(path), package_roots)
     notes = []
     bid = find_body(model, body)
@@ -154,7 +154,7 @@ def load(path, body: str, timestep_s: float | None, package_roots=None, floor=No
         notes.append(f"{model.nu} actuator(s) passive (actuation disabled): the body falls limp")
     model = spec.compile()
     if floor is None and not _has_plane(model):
-        from hertz_head_drop.engines.mujoco.user_model import add_default_plane
+        from hertz_head_drop.engines.mujoco.model_file import add_default_plane
         add_default_plane(spec, ADDED_FLOOR)
         notes.append(f"the model has no floor plane: one was added ({ADDED_FLOOR!r}, MuJoCo's default contact "
                      "parameters, z = 0); --floor names the model's own ground")
@@ -341,7 +341,7 @@ def built_for_kg(model) -> float | None:
 
 def head_radii_m(model_path, body: str, package_roots=None) -> dict[str, float]:
     """Radius (m) of each head sphere geom, by label (the other head geoms are not spheres)."""
-    from hertz_head_drop.engines.mujoco.user_model import load_mujoco_spec
+    from hertz_head_drop.engines.mujoco.model_file import load_mujoco_spec
     _, m = load_mujoco_spec(Path(model_path), package_roots)
     return {geom_label(m, g): float(m.geom_size[g][0]) for g in head_geoms(m, find_body(m, body))
             if int(m.geom_type[g]) == int(mujoco.mjtGeom.mjGEOM_SPHERE)}
@@ -351,7 +351,7 @@ def attached_count(model_path, body: str, own_geoms=None, package_roots=None) ->
     """How many bodies besides the head's subtree fall with the head (0: a free head on its own);
     with ``own_geoms`` (a head selected as geoms), the body's other collision geoms count too."""
     from hertz_head_drop.engines.mujoco.head_contact import collides, subtree_bodies
-    from hertz_head_drop.engines.mujoco.user_model import load_mujoco_spec
+    from hertz_head_drop.engines.mujoco.model_file import load_mujoco_spec
     _, m = load_mujoco_spec(Path(model_path), package_roots)
     bid = find_body(m, body)
     root = _root_of(m, bid)
