@@ -33,6 +33,102 @@ def _has_equiv_sphere(model, g: int) -> bool:
     return s >= 0 and int(model.geom_bodyid[s]) == int(model.geom_bodyid[g])
 
 
+def _select_body(path: Path, model, body: str) -> tuple[int, list[int]]:
+    """(body id, its colliding geoms) of ``--body``; one-line CheckError when there is none."""
+    mujoco = _mj()
+    bid = _find(model, mujoco.mjtObj.mjOBJ_BODY, body, "body")
+    if bid <= 0:
+        if _urdf_link_fused_into_world(path, model, body):
+            raise CheckError(f"check_model: link {body!r} of {path.name} was fused into the world by MuJoCo's "
+                             "URDF reader (a root link with no floating joint, or fixed to one); name a link "
+                             "below a moving joint, or use --engine pybullet")
+        raise CheckError(f"check_model: no body {body!r} in {path.name}; bodies: "
+                         f"{_list(_names(model, mujoco.mjtObj.mjOBJ_BODY, 'body')[1:])}")
+    gids = [g for g in range(model.ngeom) if int(model.geom_bodyid[g]) == bid]
+    coll = [g for g in gids if _collides(model, g)]
+    if not coll:
+        raise CheckError(f"check_model: body {body!r} in {path.name} has no collision geometry ({len(gids)} geoms, "
+                         "none with contype/conaffinity != 0 or in a <pair> with a world geom); name the body or "
+                         "geom that collides")
+    return bid, coll
+
+
+def _select_geom(path: Path, model, geom: str) -> tuple[int, list[int]]:
+    """(its body's id, [the geom]) of ``--geom``; one-line CheckError when it does not collide."""
+    mujoco = _mj()
+    gid = _find(model, mujoco.mjtObj.mjOBJ_GEOM, geom, "geom")
+    if gid < 0:
+        raise CheckError(f"check_model: no geom {geom!r} in {path.name}; geoms: "
+                         f"{_list(_names(model, mujoco.mjtObj.mjOBJ_GEOM, 'geom'))}")
+    if not _collides(model, gid) and not _has_equiv_sphere(model, gid):
+        raise CheckError(f"check_model: geom {geom!r} in {path.name} has no collision geometry "
+                         "(contype = conaffinity = 0 and no <pair> with a world geom); name a colliding geom")
+    return int(model.geom_bodyid[gid]), [gid]
+
+
+def _pair_notes(model, records: list[dict]) -> list[str]:
+    """Keep each head geom's own ``<pair>`` with the floor in its record (it governs the drop)."""
+    notes = []
+    for r in records:
+        pairs = _floor_pairs(model, r["id"])
+        if pairs:
+            r["pair"] = pairs[0]
+            pr = pairs[0]
+            notes.append(f"geom {r['name']!r} collides with the floor through <pair> {pr['name']!r} (with "
+                         f"{pr['partner']!r}); the pair's own parameters govern and are used in the drop: solref "
+                         f"{pr['solref']}, solimp {pr['solimp']}, condim {pr['condim']}, margin {pr['margin']:g}")
+    return notes
+
+
+def _body_mass(path: Path, model, bid: int, body: str, notes: list[str]):
+    """(mass kg, principal inertia, COM, axes, where the mass came from) of ``--body``: its own."""
+    m0 = float(model.body_mass[bid])
+    inertia, ipos, iquat = model.body_inertia[bid].copy(), model.body_ipos[bid].copy(), model.body_iquat[bid].copy()
+    fused = _fused_urdf_children(path, model, body)
+    src = (f"body_mass of body {body!r} (its own mass, children excluded"
+           + (f"; MuJoCo fused its fixed-joint child link(s) {', '.join(fused)} into it, so their mass is "
+              "included" if fused else "") + ")")
+    if fused:
+        notes.append(f"MuJoCo's URDF reader fused the fixed-joint child link(s) {', '.join(fused)} into body "
+                     f"{body!r}: its mass {m0:.4g} kg includes them (PyBullet keeps them as separate links)")
+    return m0, inertia, ipos, iquat, src
+
+
+def _geom_mass(spec, mass_rec: dict, geom: str, bname: str, body_mass: float, warn: bool, notes: list[str]):
+    """(mass kg, principal inertia, COM, axes, where the mass came from) of ``--geom`` alone; an
+    implausible density mass (MASS_RATIO_WARN from its body's) is noted when ``warn``."""
+    m0, inertia, ipos, iquat, how = _geom_own_inertia(spec, mass_rec)
+    if how.startswith("density") and abs(math.log(max(m0, 1e-12) / max(body_mass, 1e-12))) > math.log(MASS_RATIO_WARN) \
+            and body_mass > 0 and warn:
+        notes.append(f"implausible head mass: geom {geom!r} gets {m0:.4g} kg from {how}, while its body "
+                     f"{bname!r} has {body_mass:.4g} kg (its <inertial>); pass --mass {body_mass:.4g} or "
+                     f"--body {bname}")
+    return m0, inertia, ipos, iquat, f"geom {geom!r} alone ({how})"
+
+
+def _given_mass(spec, records: list[dict], mass_kg: float, own: tuple, notes: list[str]):
+    """``--mass``: the head's inertia scaled to it (a massless head: its shape's at uniform density)."""
+    m0, inertia, ipos, iquat, _ = own
+    if not (mass_kg > 0 and math.isfinite(mass_kg)):
+        raise CheckError(f"check_model: --mass {mass_kg!r} must be a finite number > 0 (kg)")
+    if m0 > 1e-12:
+        inertia = inertia * (mass_kg / m0)
+    else:   # no mass of its own: the shape's inertia at uniform density, scaled to --mass
+        m_geo, inertia, ipos, iquat = _geom_own_inertia(spec, records[0], shapes=records)[:4]
+        inertia = inertia * mass_kg / m_geo
+    notes.append(f"mass {mass_kg:g} kg from --mass (model gives {m0:.6g} kg); inertia scaled to it")
+    return float(mass_kg), inertia, ipos, iquat, "--mass"
+
+
+def _head_contact(records: list[dict]) -> dict:
+    """The head's own contact parameters (its first geom's, or its ``<pair>``'s when it has one)."""
+    if records[0].get("pair"):
+        contact = {k: records[0]["pair"][k] for k in ("solref", "solimp", "condim", "margin", "friction")}
+        contact["pair"] = records[0]["pair"]["name"]
+        return contact
+    return {k: records[0][k] for k in ("solref", "solimp", "condim", "priority", "margin", "friction")}
+
+
 def isolate_mujoco(path, body: str | None = None, geom: str | None = None, mass_kg: float | None = None,
                    package_roots=None) -> IsolatedHead:
     """Find the head (body or geom) in an MJCF/URDF loaded by MuJoCo and isolate it. Unnamed
@@ -46,88 +142,27 @@ def isolate_mujoco(path, body: str | None = None, geom: str | None = None, mass_
     mujoco.mj_kinematics(model, data)
     if (body is None) == (geom is None):
         raise CheckError("check_model: give exactly one of --body NAME or --geom NAME")
-    if body is not None:
-        bid = _find(model, mujoco.mjtObj.mjOBJ_BODY, body, "body")
-        if bid <= 0:
-            if _urdf_link_fused_into_world(path, model, body):
-                raise CheckError(f"check_model: link {body!r} of {path.name} was fused into the world by MuJoCo's "
-                                 "URDF reader (a root link with no floating joint, or fixed to one); name a link "
-                                 "below a moving joint, or use --engine pybullet")
-            raise CheckError(f"check_model: no body {body!r} in {path.name}; bodies: "
-                             f"{_list(_names(model, mujoco.mjtObj.mjOBJ_BODY, 'body')[1:])}")
-        gids = [g for g in range(model.ngeom) if int(model.geom_bodyid[g]) == bid]
-        coll = [g for g in gids if _collides(model, g)]
-        if not coll:
-            raise CheckError(f"check_model: body {body!r} in {path.name} has no collision geometry ({len(gids)} geoms, "
-                             "none with contype/conaffinity != 0 or in a <pair> with a world geom); name the body or "
-                             "geom that collides")
-        name, selector = body, "body"
-    else:
-        gid = _find(model, mujoco.mjtObj.mjOBJ_GEOM, geom, "geom")
-        if gid < 0:
-            raise CheckError(f"check_model: no geom {geom!r} in {path.name}; geoms: "
-                             f"{_list(_names(model, mujoco.mjtObj.mjOBJ_GEOM, 'geom'))}")
-        if not _collides(model, gid) and not _has_equiv_sphere(model, gid):
-            raise CheckError(f"check_model: geom {geom!r} in {path.name} has no collision geometry "
-                             "(contype = conaffinity = 0 and no <pair> with a world geom); name a colliding geom")
-        bid = int(model.geom_bodyid[gid])
-        coll, name, selector = [gid], geom, "geom"
+    selector, name = ("body", body) if body is not None else ("geom", geom)
+    bid, coll = _select_body(path, model, body) if body is not None else _select_geom(path, model, geom)
     mass_rec = _mj_geom_record(model, coll[0])
     sph = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, EQUIV_SPHERE)
     if sph >= 0 and int(model.geom_bodyid[sph]) == bid and selector == "geom":
         coll = [sph]     # a model patched by --apply: the equivalent sphere carries the head's contact
     records = [_mj_geom_record(model, g) for g in coll]
-    notes: list[str] = []
-    for r in records:
-        pairs = _floor_pairs(model, r["id"])
-        if pairs:
-            r["pair"] = pairs[0]
-            pr = pairs[0]
-            notes.append(f"geom {r['name']!r} collides with the floor through <pair> {pr['name']!r} (with "
-                         f"{pr['partner']!r}); the pair's own parameters govern and are used in the drop: solref "
-                         f"{pr['solref']}, solimp {pr['solimp']}, condim {pr['condim']}, margin {pr['margin']:g}")
+    notes = _pair_notes(model, records)
     shapes = [_shape_from_mj(r) for r in records]
     drop_rot = quat_to_mat(data.xquat[bid])
     bname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, bid) or f"body{bid}"
     body_mass = float(model.body_mass[bid])
-    if selector == "body":
-        m0 = body_mass
-        inertia, ipos, iquat = model.body_inertia[bid].copy(), model.body_ipos[bid].copy(), model.body_iquat[bid].copy()
-        fused = _fused_urdf_children(path, model, body)
-        src = (f"body_mass of body {body!r} (its own mass, children excluded"
-               + (f"; MuJoCo fused its fixed-joint child link(s) {', '.join(fused)} into it, so their mass is "
-                  "included" if fused else "") + ")")
-        if fused:
-            notes.append(f"MuJoCo's URDF reader fused the fixed-joint child link(s) {', '.join(fused)} into body "
-                         f"{body!r}: its mass {m0:.4g} kg includes them (PyBullet keeps them as separate links)")
-    else:
-        m0, inertia, ipos, iquat, how = _geom_own_inertia(spec, mass_rec)
-        src = f"geom {geom!r} alone ({how})"
-        if how.startswith("density") and abs(math.log(max(m0, 1e-12) / max(body_mass, 1e-12))) > math.log(MASS_RATIO_WARN) \
-                and body_mass > 0 and mass_kg is None:
-            notes.append(f"implausible head mass: geom {geom!r} gets {m0:.4g} kg from {how}, while its body "
-                         f"{bname!r} has {body_mass:.4g} kg (its <inertial>); pass --mass {body_mass:.4g} or "
-                         f"--body {bname}")
-    if mass_kg is not None:
-        if not (mass_kg > 0 and math.isfinite(mass_kg)):
-            raise CheckError(f"check_model: --mass {mass_kg!r} must be a finite number > 0 (kg)")
-        if m0 > 1e-12:
-            inertia = inertia * (mass_kg / m0)
-        else:   # no mass of its own: the shape's inertia at uniform density, scaled to --mass
-            m_geo, inertia, ipos, iquat = _geom_own_inertia(spec, records[0], shapes=records)[:4]
-            inertia = inertia * mass_kg / m_geo
-        notes.append(f"mass {mass_kg:g} kg from --mass (model gives {m0:.6g} kg); inertia scaled to it")
-        m0, src = float(mass_kg), "--mass"
+    own = (_body_mass(path, model, bid, body, notes) if selector == "body"
+           else _geom_mass(spec, mass_rec, geom, bname, body_mass, mass_kg is None, notes))
+    m0, inertia, ipos, iquat, src = own if mass_kg is None else _given_mass(spec, records, mass_kg, own, notes)
     if not m0 > 1e-9:
         raise CheckError(f"check_model: the {selector} {name!r} has no mass of its own in {path.name} (mass 0, as "
                          f"collision geoms often are); give --mass KG (its body {bname!r} has {body_mass:.4g} kg)")
-    contact = {k: records[0][k] for k in ("solref", "solimp", "condim", "priority", "margin", "friction")}
-    if records[0].get("pair"):
-        contact = {k: records[0]["pair"][k] for k in ("solref", "solimp", "condim", "margin", "friction")}
-        contact["pair"] = records[0]["pair"]["name"]
     return IsolatedHead("mujoco", path, selector, name, float(m0), src, np.asarray(inertia, float), np.asarray(ipos, float),
-                        np.asarray(iquat, float), shapes, drop_rot, contact, _mj_options(model), records, notes,
-                        body_name=bname, body_mass_kg=body_mass)
+                        np.asarray(iquat, float), shapes, drop_rot, _head_contact(records), _mj_options(model), records,
+                        notes, body_name=bname, body_mass_kg=body_mass)
 
 
 def _geom_own_inertia(spec, rec: dict, shapes=None):

@@ -39,25 +39,10 @@ def calibrate_for_mass(params: dict, m_eff_kg: float) -> dict:
             "rollouts": cal.rollouts}
 
 
-def apply_mujoco(head: IsolatedHead, params: dict, out_path: Path, m_eff_kg: float | None = None,
-                 impact: str = "isolated head", strike_rot=None) -> dict:
-    """Patch the exported MuJoCo contact into the head geoms of the user's model and write it.
-
-    The contact is re-calibrated on a free sphere of mass ``m_eff_kg`` (the effective mass the
-    head contact sees at the impact configuration, :func:`isolated_effective_mass` or
-    :func:`whole_effective_mass`; default the head's mass) and ``<flag diagexact="enable"/>``
-    is set, so that MuJoCo's force ``m_eff d (K d x + B xdot + g)`` uses that exact mass
-    (contact-facts: F/(k x^1.5) 0.996-1.011 on free and articulated heads). The patched file
-    states the mass in a comment and in ``<custom><numeric name="hertz_head_drop_m_eff_kg">``.
-    Head geoms also get condim, a priority above every other geom, margin/gap 0, and the
-    model the tuned timestep."""
-    mujoco = _mj()
-    spec, model = load_mujoco_spec(head.model_path)
-    m_cal = float(params["mass_kg"])  # load_params checked it
-    m_eff = float(head.mass_kg if m_eff_kg is None else m_eff_kg)
-    recal = calibrate_for_mass(params, m_eff)
-    solref, solimp = recal["solref"], recal["solimp"]
-    condim = int(params.get("parameters", {}).get("condim", 1))
+def _patch_geoms(spec, model, head: IsolatedHead, solref, solimp, condim: int, strike_rot) -> dict:
+    """The contact written into the head geoms (or the equivalent sphere that replaces them) and
+    into their explicit ``<pair>``s: solref, solimp, condim, a priority above every other geom,
+    margin and gap 0. Returns what was patched."""
     priority = int(max(model.geom_priority.max(initial=0), 0)) + 1
     names = [r["name"] for r in head.records]
     sphere = None
@@ -76,6 +61,13 @@ def apply_mujoco(head: IsolatedHead, params: dict, out_path: Path, m_eff_kg: flo
         if pr.geomname1 in names or pr.geomname2 in names:
             pr.solref, pr.solimp, pr.condim, pr.margin, pr.gap = solref, solimp, condim, 0.0, 0.0
             pairs.append(pr.name or f"{pr.geomname1}-{pr.geomname2}")
+    return {"names": names, "sphere": sphere, "pairs": pairs, "priority": priority}
+
+
+def _patch_options(spec, head: IsolatedHead, params: dict, m_eff: float) -> float:
+    """diagexact on, the effective mass and k stated as ``<numeric>``, the tuned timestep, mesh and
+    texture directories absolute (the patched file is written elsewhere); returns the model's own timestep."""
+    mujoco = _mj()
     spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_DIAGEXACT)
     for nm, val in (("hertz_head_drop_m_eff_kg", m_eff), ("hertz_head_drop_k_N_per_m1p5",
                                                           float(params["contact_stiffness_N_per_m1.5"]))):
@@ -91,17 +83,21 @@ def apply_mujoco(head: IsolatedHead, params: dict, out_path: Path, m_eff_kg: flo
     for attr in ("meshdir", "texturedir"):
         cur = getattr(spec, attr) or ""
         setattr(spec, attr, str((base / cur).resolve()) + os.sep)
-    from hertz_head_drop.io import write_text
-    try:
-        xml = spec.to_xml()
-    except Exception as e:
-        raise CheckError(f"check_model: could not write the patched model: {_one_line(e)}") from None
+    return dt_model
+
+
+def _comment(head: IsolatedHead, params: dict, impact: str, m_eff: float, recal: dict, condim: int, patched: dict,
+             dt_model: float, dt_patched: float) -> str:
+    """The XML comment the patched file starts with: what was changed and why."""
+    solref, solimp, names, sphere, pairs = (recal["solref"], recal["solimp"], patched["names"], patched["sphere"],
+                                            patched["pairs"])
+    m_cal, priority = float(params["mass_kg"]), patched["priority"]
     comment = (f"<!-- patched by compare/check_model.py for the {impact} impact: the head contact sees an "
                f"effective mass of {m_eff:.6g} kg there; geoms {', '.join(names)} get solref {solref}, solimp "
                f"{solimp} (re-calibrated on a free sphere of {m_eff:.6g} kg; exported {params['solref']} for "
                f"{m_cal:g} kg), condim {condim}, priority {priority}, margin 0, gap 0; flag diagexact enabled (a "
                f"global option: every contact uses its exact effective mass); option timestep {dt_model:g} -> "
-               f"{float(spec.option.timestep):g} s (the contact holds only at the tuned timestep). For another "
+               f"{dt_patched:g} s (the contact holds only at the tuned timestep). For another "
                "effective mass or a changing one, use engines.mujoco.hertz_contact.MassScaledContact -->\n")
     if sphere:
         comment = comment.replace(" -->\n", f"; the head's {', '.join(r['name'] for r in head.records)} stop "
@@ -111,7 +107,37 @@ def apply_mujoco(head: IsolatedHead, params: dict, out_path: Path, m_eff_kg: flo
     if pairs:
         comment = comment.replace(" -->\n", f"; <pair> {', '.join(pairs)} patched the same (a pair's own "
                                   "parameters override its geoms') -->\n")
-    write_text(out_path, comment + xml)
+    return comment
+
+
+def apply_mujoco(head: IsolatedHead, params: dict, out_path: Path, m_eff_kg: float | None = None,
+                 impact: str = "isolated head", strike_rot=None) -> dict:
+    """Patch the exported MuJoCo contact into the head geoms of the user's model and write it.
+
+    The contact is re-calibrated on a free sphere of mass ``m_eff_kg`` (the effective mass the
+    head contact sees at the impact configuration, :func:`isolated_effective_mass` or
+    :func:`whole_effective_mass`; default the head's mass) and ``<flag diagexact="enable"/>``
+    is set, so that MuJoCo's force ``m_eff d (K d x + B xdot + g)`` uses that exact mass
+    (contact-facts: F/(k x^1.5) 0.996-1.011 on free and articulated heads). The patched file
+    states the mass in a comment and in ``<custom><numeric name="hertz_head_drop_m_eff_kg">``.
+    Head geoms also get condim, a priority above every other geom, margin/gap 0, and the
+    model the tuned timestep."""
+    spec, model = load_mujoco_spec(head.model_path)
+    m_cal = float(params["mass_kg"])  # load_params checked it
+    m_eff = float(head.mass_kg if m_eff_kg is None else m_eff_kg)
+    recal = calibrate_for_mass(params, m_eff)
+    solref, solimp = recal["solref"], recal["solimp"]
+    condim = int(params.get("parameters", {}).get("condim", 1))
+    patched = _patch_geoms(spec, model, head, solref, solimp, condim, strike_rot)
+    dt_model = _patch_options(spec, head, params, m_eff)
+    from hertz_head_drop.io import write_text
+    try:
+        xml = spec.to_xml()
+    except Exception as e:
+        raise CheckError(f"check_model: could not write the patched model: {_one_line(e)}") from None
+    write_text(out_path, _comment(head, params, impact, m_eff, recal, condim, patched, dt_model,
+                                  float(spec.option.timestep)) + xml)
+    names, sphere, pairs, priority = patched["names"], patched["sphere"], patched["pairs"], patched["priority"]
     return {"file": str(out_path), "impact": impact, "geoms": names, "pairs": pairs,
             "equivalent_sphere": ({k: v for k, v in sphere.items() if k != "geom"} | {"replaces": [r["name"] for r in head.records]}
                                   if sphere else None), "solref": solref, "solimp": solimp,

@@ -41,39 +41,26 @@ class WholeModel:
     notes: list[str] = field(default_factory=list)
 
 
-def prepare_whole_model(head: IsolatedHead, timestep_s: float, gravity_mps2: float, gap_m: float = GAP_M,
-                        reference: bool = False) -> WholeModel:
-    """Load the user's whole model with MjSpec, free its root body (a free joint is added if
-    it has none), turn it rigidly (minimal rotation about its COM in the reference pose qpos0)
-    so that the direction from the whole model's COM to the head's COM points straight down,
-    and place it with the head's lowest point ``gap_m`` above a plane like the isolated drop's.
-    World geoms and other top-level bodies stop colliding; actuators are disabled.
-    ``reference=True``: the native contact between the head body and the world is excluded,
-    for the exact force-law reference (:class:`engines.mujoco.hertz_contact.HertzForce`)."""
-    mujoco = _mj()
-    if head.engine != "mujoco":
-        raise CheckError("check_model: --whole-model is MuJoCo only; use --engine mujoco with an MJCF model")
-    spec, model = load_mujoco_spec(head.model_path)
-    notes: list[str] = []
-    gids = [int(r["id"]) for r in head.records]
-    bid = int(model.geom_bodyid[gids[0]])
-    if bid == 0:
-        raise CheckError("check_model: --whole-model: the head geoms belong to the world body; nothing can fall")
-    root = bid
-    while int(model.body_parentid[root]) != 0:
-        root = int(model.body_parentid[root])
-    sroot = spec.bodies[root]
-    root_name = sroot.name or f"body{root}"
-    bname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, bid) or f"body{bid}"
+def _name_geoms(spec, head: IsolatedHead) -> list[str]:
+    """Name the head geoms (to find them after recompiling) and every other unnamed geom by its
+    index in the user's model (a floor added to the world would shift every later index by one)."""
     head_names = []
-    for k, r in enumerate(head.records):   # name the head geoms so they can be found after recompiling
+    for k, r in enumerate(head.records):
         sg = spec.geom(r["name"]) if r["named"] else spec.geoms[r["id"]]
         if not r["named"]:
             sg.name = f"check_head_geom{k}"
         head_names.append(sg.name)
-    for i, sg in enumerate(spec.geoms):   # the other unnamed geoms by their index in the user's model (a floor
-        if not sg.name:                   # added to the world below would shift every later index by one)
+    for i, sg in enumerate(spec.geoms):
+        if not sg.name:
             sg.name = f"geom#{i}"
+    return head_names
+
+
+def _free_root(spec, model, head: IsolatedHead, root: int, notes: list[str]) -> str:
+    """The root body free to fall: a free joint added if it has no joint; its name."""
+    mujoco = _mj()
+    sroot = spec.bodies[root]
+    root_name = sroot.name or f"body{root}"
     jtypes = [int(model.jnt_type[j]) for j in range(model.njnt) if int(model.jnt_bodyid[j]) == root]
     if jtypes and jtypes != [int(mujoco.mjtJoint.mjJNT_FREE)] and head.model_path.suffix.lower() == ".urdf":
         fused = _urdf_root_link(head.model_path)
@@ -87,7 +74,12 @@ def prepare_whole_model(head: IsolatedHead, timestep_s: float, gravity_mps2: flo
     if not jtypes:
         sroot.add_freejoint(name="check_whole_model_free")
         notes.append(f"whole_model: the root body {root_name!r} had no free joint; one was added")
-    # everything that is not the head's own tree stops colliding (the plane below is the only floor)
+    return root_name
+
+
+def _stop_other_collisions(spec, model, root: int, notes: list[str]) -> None:
+    """Everything that is not the head's own tree stops colliding (the plane below is the only floor)."""
+    mujoco = _mj()
     off = [g for g in spec.worldbody.geoms if g.contype or g.conaffinity]
     for g in off:
         g.contype, g.conaffinity = 0, 0
@@ -101,6 +93,11 @@ def prepare_whole_model(head: IsolatedHead, timestep_s: float, gravity_mps2: flo
     if others:
         notes.append("whole_model: other top-level bodies kept but not colliding: "
                      + ", ".join(b.name or "unnamed" for b in others))
+
+
+def _remake_pairs(spec, head_names: list[str], reference: bool, notes: list[str]) -> None:
+    """Pairs with the model's (now silent) world geoms deleted; the head's own pair with the
+    model's floor re-made with the drop's plane (none for the force-law reference)."""
     off_names = {g.name for g in spec.worldbody.geoms if g.name}   # pairs count even with contype 0
     remake = []
     for p in list(spec.pairs):
@@ -118,6 +115,13 @@ def prepare_whole_model(head: IsolatedHead, timestep_s: float, gravity_mps2: flo
         notes.append("whole_model: the head's <pair> with the model's floor re-made with the drop's plane ("
                      + ", ".join(o for o, _ in remake) + ")" + (" (left out of the force-law reference)"
                                                                  if reference else ""))
+
+
+def _drop_scene(spec, model, bid: int, timestep_s: float, gravity_mps2: float, reference: bool,
+                notes: list[str]) -> None:
+    """The drop's plane, timestep and gravity; the head-floor contact excluded for the reference;
+    actuators passive."""
+    mujoco = _mj()
     add_default_plane(spec, WHOLE_MODEL_FLOOR)   # MuJoCo's built-in geom defaults, as the isolated drop's plane
     spec.option.timestep = float(timestep_s)
     spec.option.gravity = [0.0, 0.0, -gravity_mps2]
@@ -127,20 +131,25 @@ def prepare_whole_model(head: IsolatedHead, timestep_s: float, gravity_mps2: flo
     if model.nu:
         spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
         notes.append(f"whole_model: {model.nu} actuator(s) passive (actuation disabled: no motor force, no servo bias)")
-    try:
-        m = spec.compile()
-    except Exception as e:
-        raise CheckError(f"check_model: --whole-model: the freed model does not compile: {_one_line(e)}") from None
-    d = mujoco.MjData(m)
-    mujoco.mj_forward(m, d)
-    jfree = next(j for j in range(m.njnt) if int(m.jnt_bodyid[j]) == root)
-    qa, va = int(m.jnt_qposadr[jfree]), int(m.jnt_dofadr[jfree])
+
+
+def _limit_note(m, notes: list[str]) -> None:
+    """Note joints outside their range in qpos0 (their limits act from the start)."""
+    mujoco = _mj()
     lim = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}" for j in range(m.njnt)
            if m.jnt_limited[j] and m.jnt_type[j] in (2, 3)
            and not (m.jnt_range[j, 0] <= m.qpos0[m.jnt_qposadr[j]] <= m.jnt_range[j, 1])]
     if lim:
         notes.append("whole_model: joint(s) outside their range in the reference pose qpos0 (their limits act from "
                      "the start): " + ", ".join(lim))
+
+
+def _head_leading_pose(m, d, head: IsolatedHead, bid: int, root: int, gap_m: float, notes: list[str]):
+    """(qpos, rotation deg): the model turned rigidly about its COM (the minimal rotation taking the
+    COM-to-head direction, or the impact site's, straight down) with the head's lowest point
+    ``gap_m`` above the plane."""
+    jfree = next(j for j in range(m.njnt) if int(m.jnt_bodyid[j]) == root)
+    qa = int(m.jnt_qposadr[jfree])
     com = d.subtree_com[root].copy()
     Rh0 = d.xmat[bid].reshape(3, 3).copy()
     c_head = d.xpos[bid] + Rh0 @ head.ipos
@@ -163,10 +172,49 @@ def prepare_whole_model(head: IsolatedHead, timestep_s: float, gravity_mps2: flo
     qpos = m.qpos0.copy()
     qpos[qa:qa + 3] = com + R @ (d.xpos[root] - com) + shift
     qpos[qa + 3:qa + 7] = mat_to_quat(R @ d.xmat[root].reshape(3, 3))
+    return qpos, rot_deg
+
+
+def prepare_whole_model(head: IsolatedHead, timestep_s: float, gravity_mps2: float, gap_m: float = GAP_M,
+                        reference: bool = False) -> WholeModel:
+    """Load the user's whole model with MjSpec, free its root body (a free joint is added if
+    it has none), turn it rigidly (minimal rotation about its COM in the reference pose qpos0)
+    so that the direction from the whole model's COM to the head's COM points straight down,
+    and place it with the head's lowest point ``gap_m`` above a plane like the isolated drop's.
+    World geoms and other top-level bodies stop colliding; actuators are disabled.
+    ``reference=True``: the native contact between the head body and the world is excluded,
+    for the exact force-law reference (:class:`engines.mujoco.hertz_contact.HertzForce`)."""
+    mujoco = _mj()
+    if head.engine != "mujoco":
+        raise CheckError("check_model: --whole-model is MuJoCo only; use --engine mujoco with an MJCF model")
+    spec, model = load_mujoco_spec(head.model_path)
+    notes: list[str] = []
+    bid = int(model.geom_bodyid[int(head.records[0]["id"])])
+    if bid == 0:
+        raise CheckError("check_model: --whole-model: the head geoms belong to the world body; nothing can fall")
+    root = bid
+    while int(model.body_parentid[root]) != 0:
+        root = int(model.body_parentid[root])
+    bname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, bid) or f"body{bid}"
+    head_names = _name_geoms(spec, head)
+    root_name = _free_root(spec, model, head, root, notes)
+    _stop_other_collisions(spec, model, root, notes)
+    _remake_pairs(spec, head_names, reference, notes)
+    _drop_scene(spec, model, bid, timestep_s, gravity_mps2, reference, notes)
+    try:
+        m = spec.compile()
+    except Exception as e:
+        raise CheckError(f"check_model: --whole-model: the freed model does not compile: {_one_line(e)}") from None
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    jfree = next(j for j in range(m.njnt) if int(m.jnt_bodyid[j]) == root)
+    _limit_note(m, notes)
+    qpos, rot_deg = _head_leading_pose(m, d, head, bid, root, gap_m, notes)
     floor_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, WHOLE_MODEL_FLOOR)
     gids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n) for n in head_names]
-    return WholeModel(m, bid, bname, root_name, root, gids, floor_id, qpos, va, np.asarray(head.ipos, float).copy(),
-                      head.mass_kg, float(m.body_mass[bid]), float(m.body_subtreemass[root]), rot_deg, gap_m, notes)
+    return WholeModel(m, bid, bname, root_name, root, gids, floor_id, qpos, int(m.jnt_dofadr[jfree]),
+                      np.asarray(head.ipos, float).copy(), head.mass_kg, float(m.body_mass[bid]),
+                      float(m.body_subtreemass[root]), rot_deg, gap_m, notes)
 
 
 def _name_body(sbody, bid: int) -> str:
