@@ -148,6 +148,8 @@ def build_spec(scene: DropScene, solref, solimp, margin: float = 0.0, gap_m: flo
     body = spec.worldbody.add_body(name="head", pos=[0, 0, R + gap_m])
     body.add_freejoint(name="free")
     body.explicitinertial = True
+    body.ipos = [0.0, 0.0, 0.0]   # MjSpec leaves it unset (NaN) and the compiler then put the COM at R + gap
+    body.iquat = [1.0, 0.0, 0.0, 0.0]   # above the sphere's centre (MuJoCo 4.0.1): the centre it is
     body.mass = m
     body.inertia = [0.4 * m * R * R] * 3
     geom = body.add_geom(name="head_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[R, 0, 0])
