@@ -17,7 +17,8 @@ from tests.test_claims_engines import DT, _errors, _scene, hertz_ode, mj_drop, m
 require("mujoco")
 require("pybullet")
 
-from hertz_head_drop.engines.mujoco.fit import calibrate, max_timestep_within  # noqa: E402
+from hertz_head_drop.engines.mujoco.fit import calibrate  # noqa: E402
+from hertz_head_drop.engines.mujoco.timestep_search import max_timestep_within  # noqa: E402
 from hertz_head_drop.engines.pybullet import fit as pf  # noqa: E402
 from hertz_head_drop.engines.pybullet.drop import pybullet_version  # noqa: E402
 

@@ -12,7 +12,8 @@ from tests.helpers import require
 mujoco = require("mujoco")
 
 from hertz_head_drop.engines.mujoco.export import export, simulate_mjcf  # noqa: E402
-from hertz_head_drop.engines.mujoco.fit import calibrate, max_timestep_within  # noqa: E402
+from hertz_head_drop.engines.mujoco.fit import calibrate  # noqa: E402
+from hertz_head_drop.engines.mujoco.timestep_search import max_timestep_within  # noqa: E402
 from hertz_head_drop.engines.metrics import curve_rms_pct, metrics  # noqa: E402
 from hertz_head_drop.engines import get_engine  # noqa: E402
 from hertz_head_drop.engines.base import EngineError, TimestepTooCoarseError  # noqa: E402

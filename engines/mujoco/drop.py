@@ -37,8 +37,10 @@ import numpy as np
 import mujoco
 from mujoco import rollout as mj_rollout
 
-from hertz_head_drop.engines.base import GAP_M, MIN_STEPS_PER_PULSE, EngineError, TimestepTooCoarseError, Trajectory
+from hertz_head_drop.engines.base import GAP_M, MIN_STEPS_PER_PULSE, EngineError, Trajectory, require_steps
+from hertz_head_drop.engines.metrics import _crossing
 from hertz_head_drop.engines.hertz import pulse_and_compression as _hertz_pulse
+from hertz_head_drop.engines.mujoco.scene_mjcf import drop_mjcf
 from hertz_head_drop.scenes import DropScene
 from hertz_head_drop.scenes.scene import SceneError
 
@@ -48,24 +50,6 @@ DMAX = 0.5                 # impedance ceiling; the spring law only uses d/dmax,
 # Universal solimp shape (d0/dmax, width/d_hertz, midpoint, power) found by fitting the
 # scale-free problem (see engines/mujoco/fit.py); used by the closed-form start map.
 SHAPE_SINGLE = (0.452, 4.48, 0.001, 6.17)
-
-_INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER, "rk4": mujoco.mjtIntegrator.mjINT_RK4,
-                "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
-                "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST}
-if hasattr(mujoco.mjtIntegrator, "mjINT_DISCRETE"):
-    _INTEGRATORS["discrete"] = mujoco.mjtIntegrator.mjINT_DISCRETE
-_SOLVERS = {"newton": mujoco.mjtSolver.mjSOL_NEWTON, "cg": mujoco.mjtSolver.mjSOL_CG,
-            "pgs": mujoco.mjtSolver.mjSOL_PGS}
-_CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
-
-
-def _lookup(table: dict, value: str, field: str):
-    try:
-        return table[str(value).lower()]
-    except KeyError:
-        raise SceneError(f"EngineSettings.{field} = {value!r} is not a MuJoCo {field}; "
-                         f"valid: {', '.join(table)}") from None
-
 
 def impedance(x, solimp: Sequence[float]) -> np.ndarray:
     """MuJoCo's solimp impedance d(x) at penetration x >= 0 (mj_makeImpedance)."""
@@ -133,36 +117,9 @@ def scaled_solref(doc: dict[str, Any], mass_kg: float) -> tuple[float, float]:
 
 
 def build_spec(scene: DropScene, solref, solimp, margin: float = 0.0, gap_m: float = GAP_M) -> mujoco.MjSpec:
-    """The drop scene as an MjSpec (sphere centre at R + gap, at rest; velocity set by caller)."""
-    st = scene.settings
-    m, R = scene.mass_kg, scene.head.radius_m
-    spec = mujoco.MjSpec()
-    spec.modelname = f"drop_{scene.name}"
-    spec.option.timestep = st.timestep_s
-    spec.option.gravity = [0.0, 0.0, -scene.gravity_mps2]
-    spec.option.integrator = _lookup(_INTEGRATORS, st.integrator, "integrator")
-    spec.option.solver = _lookup(_SOLVERS, st.solver, "solver")
-    spec.option.cone = _lookup(_CONES, st.cone, "cone")
-    floor = spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1])
-    floor.condim = st.condim
-    body = spec.worldbody.add_body(name="head", pos=[0, 0, R + gap_m])
-    body.add_freejoint(name="free")
-    body.explicitinertial = True
-    body.ipos = [0.0, 0.0, 0.0]   # MjSpec leaves it unset (NaN) and the compiler then put the COM at R + gap
-    body.iquat = [1.0, 0.0, 0.0, 0.0]   # above the sphere's centre (MuJoCo 4.0.1): the centre it is
-    body.mass = m
-    body.inertia = [0.4 * m * R * R] * 3
-    geom = body.add_geom(name="head_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[R, 0, 0])
-    geom.mass = m
-    geom.condim = st.condim
-    geom.priority = 1
-    geom.solref = list(solref)
-    geom.solimp = list(solimp)
-    geom.margin = margin
-    site = body.add_site(name="touch", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[1.5 * R, 0, 0])
-    spec.add_sensor(name="normal_force", type=mujoco.mjtSensor.mjSENS_TOUCH,
-                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
-    return spec
+    """The drop scene as an MjSpec (sphere centre at R + gap, at rest; velocity set by caller),
+    parsed from the one template the export writes too (:func:`.scene_mjcf.drop_mjcf`)."""
+    return mujoco.MjSpec.from_string(drop_mjcf(scene, solref, solimp, margin, gap_m))
 
 
 def _check_params(solref, solimp) -> None:
@@ -208,12 +165,9 @@ class MujocoEngine:
     def check_resolution(self, scene: DropScene) -> float:
         """Raise TimestepTooCoarseError if dt cannot resolve the Hertz pulse; returns the pulse width."""
         tau, _ = _hertz_pulse(scene.mass_kg, scene.stiffness_N_per_m1p5, scene.v0_mps, scene.gravity_mps2)
-        dt = scene.settings.timestep_s
-        if self.check_timestep and tau / dt < MIN_STEPS_PER_PULSE:
-            raise TimestepTooCoarseError(
-                f"mujoco: timestep {dt:.3g} s gives only {tau / dt:.1f} steps over the analytic Hertz pulse "
-                f"width {tau * 1e3:.3f} ms of scene {scene.name!r}; at least {MIN_STEPS_PER_PULSE} are needed. "
-                f"Fix: use EngineSettings(timestep_s <= {tau / MIN_STEPS_PER_PULSE:.2g}) (e.g. 1e-4 s).")
+        if self.check_timestep:
+            require_steps(tau, scene.settings.timestep_s, "mujoco", f"of scene {scene.name!r}",
+                          fix=f"Fix: use EngineSettings(timestep_s <= {tau / MIN_STEPS_PER_PULSE:.2g}) (e.g. 1e-4 s).")
         return tau
 
     def n_steps(self, scene: DropScene, tau: float) -> int:
@@ -298,7 +252,7 @@ class MujocoEngine:
         i1 = int(np.argmax(inside))
         if i1 == 0:
             raise EngineError("mujoco: the head starts in contact; use a positive gap")
-        t_c = t[i1 - 1] + (t[i1] - t[i1 - 1]) * (0 - x[i1 - 1]) / (x[i1] - x[i1 - 1])
+        t_c = _crossing(t, x, i1 - 1, i1)
         if not (~inside[i1:]).any():
             raise EngineError(f"mujoco: no rebound within the simulated {t[-1] - t_c:.4f} s after contact in "
                               f"{scene.name!r} (max penetration {x.max() * 1e3:.2f} mm); the contact is too soft "

@@ -26,7 +26,6 @@ Mass: solref's S (and D) are per unit effective mass; for a head of mass m' use
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -34,11 +33,14 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
-from hertz_head_drop.engines.mujoco.fit import (MujocoCalibration, calibrate, max_timestep_within,
-                                    scene_for)
+from hertz_head_drop.engines.mujoco.fit import MujocoCalibration, calibrate
+from hertz_head_drop.engines.mujoco.timestep_search import max_timestep_within, scene_for
 from hertz_head_drop.engines.base import Trajectory
+from hertz_head_drop.engines.mujoco import scene_mjcf
 from hertz_head_drop.engines.mujoco.drop import GAP_M, MujocoEngine
+from hertz_head_drop.engines.mujoco.scene_mjcf import _f, class_name, drop_mjcf
 from hertz_head_drop.scenes import registry
+from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 from hertz_head_drop.scenes.scene import EngineSettings
 from hertz_head_drop.io import provenance, provenance_line, write_text
 from hertz_head_drop.scenes.scene import DropScene
@@ -48,23 +50,9 @@ from hertz_head_drop.engines.export_text import (achieved_line, file_stem, refus
 _SETTINGS_KEYS = ("integrator", "solver", "cone", "condim", "duration_s")
 
 
-def _f(v: float) -> str:
-    return repr(float(v) + 0.0)  # + 0.0 turns -0.0 into 0.0 (same value, no "-0.0" in the files)
-
-
-def _vec(vs) -> str:
-    return " ".join(_f(v) for v in vs)
-
-
-def class_name(subject: str) -> str:
-    return f"infant_head_{subject}"
-
-
 def default_class_xml(cal: MujocoCalibration, indent: str = "    ") -> str:
-    return (f'{indent}<default class="{class_name(cal.subject)}">\n'
-            f'{indent}  <geom type="sphere" size="{_f(cal.radius_m)}" condim="{cal.condim}" priority="1" '
-            f'solref="{_vec(cal.solref)}" solimp="{_vec(cal.solimp)}"/>\n'
-            f'{indent}</default>\n')
+    return scene_mjcf.default_class_xml(class_name(cal.subject), cal.radius_m, cal.condim, cal.solref, cal.solimp,
+                                        indent=indent)
 
 
 BODY_TOL = 0.02
@@ -94,37 +82,12 @@ def snippet_xml(cal: MujocoCalibration, record: dict | None = None) -> str:
 
 
 def scene_xml(cal: MujocoCalibration, gravity_mps2: float = 9.81, gap_m: float = GAP_M, record: dict | None = None) -> str:
-    m, R = cal.mass_kg, cal.radius_m
-    I = 0.4 * m * R * R
-    keys = []
-    for h in cal.heights_m:
-        v = math.sqrt(2 * gravity_mps2 * h - 2 * gravity_mps2 * gap_m)
-        keys.append(f'    <key name="h{h:g}m" qpos="0 0 {_f(R + gap_m)} 1 0 0 0" qvel="0 0 {_f(-v)} 0 0 0"/>')
-    return f"""<mujoco model="drop_{cal.subject}">
-  <!-- stand-alone drop: {cal.subject} head onto a rigid plane; keyframes start 1 mm above the plane
-       moving down at sqrt(v0^2 - 2 g gap) so the head touches down at v0 = sqrt(2 g h).
-       {xml_comment(_status(record) + ". " + provenance_line(record["provenance"], xml_comment=True)) if record else ""} -->
-  <option timestep="{_f(cal.timestep_s)}" gravity="0 0 {_f(-gravity_mps2)}" integrator="{cal.integrator}"
-          solver="{cal.solver}" cone="{cal.cone}"/>
-  <default>
-{default_class_xml(cal)}  </default>
-  <worldbody>
-    <geom name="floor" type="plane" size="1 1 0.1" condim="{cal.condim}"/>
-    <body name="head" pos="0 0 {_f(R + gap_m)}">
-      <freejoint name="free"/>
-      <inertial pos="0 0 0" mass="{_f(m)}" diaginertia="{_f(I)} {_f(I)} {_f(I)}"/>
-      <geom name="head_geom" class="{class_name(cal.subject)}" mass="{_f(m)}"/>
-      <site name="touch" type="sphere" size="{_f(1.5 * R)}"/>
-    </body>
-  </worldbody>
-  <sensor>
-    <touch name="normal_force" site="touch"/>
-  </sensor>
-  <keyframe>
-{chr(10).join(keys)}
-  </keyframe>
-</mujoco>
-"""
+    """The stand-alone drop scene: the simulation's own template (:func:`.scene_mjcf.drop_mjcf`) with
+    the calibrated contact and one keyframe per calibrated height."""
+    status = xml_comment(_status(record) + ". " + provenance_line(record["provenance"], xml_comment=True)) if record else ""
+    scene = scene_for(cal, cal.heights_m[0], gravity_mps2=gravity_mps2)
+    return drop_mjcf(scene, cal.solref, cal.solimp, gap_m=gap_m, model_name=f"drop_{cal.subject}",
+                     heights_m=cal.heights_m, status=status)
 
 
 def simulate_mjcf(path: str | Path, cal: MujocoCalibration, height_m: float) -> Trajectory:
@@ -147,45 +110,15 @@ def simulate_mjcf(path: str | Path, cal: MujocoCalibration, height_m: float) -> 
     return eng._trajectory(sc, model, x0, states[0], sens[0], tau, 0)
 
 
-def export(subject: str | DropScene, timestep_s: float | None, heights_m: Sequence[float] | None, out_dir,
-           **kw: Any) -> dict:
-    """Calibrate MuJoCo for ``subject`` (a registry name, or a DropScene for a custom head
-    or surface) at ``timestep_s`` over ``heights_m`` (one height: single_height mode;
-    several: one set fitted jointly) and write the three files.
-
-    Keyword options: surface ("aluminium"), integrator/solver/cone/condim/duration_s
-    (EngineSettings), max_rollouts (100), restitution (None or a target e, e.g. 0.75: the
-    target becomes the Hunt–Crossley reference and solref's damping D is fitted with S and
-    solimp; ``restitution`` in the record then holds D and the achieved restitution per
-    height), damping_formula ("exact"), timestep_search (False: also run max_timestep_within),
-    force (False: refuse to replace existing files), argv (the command line recorded).
-    Returns the JSON record (a dict) with ``files`` listing the paths written.
-    """
-    out_dir = Path(out_dir)
-    timestep_s = 1e-4 if timestep_s is None else float(timestep_s)
-    heights = [float(h) for h in (heights_m or (0.15, 0.3, 0.6, 1.0, 2.0))]
-    settings = EngineSettings(timestep_s=timestep_s, **{k: kw[k] for k in _SETTINGS_KEYS if k in kw})
-    if isinstance(subject, DropScene):
-        scene = subject.with_(height_m=heights[0], contact_velocity_mps=None).with_settings(
-            timestep_s=timestep_s, **{k: kw[k] for k in _SETTINGS_KEYS if k in kw})
-    else:
-        scene = registry.drop(registry.canonical_subject(subject), kw.get("surface", "aluminium"), heights[0],
-                              settings=settings)
+def _record(scene: DropScene, cal: MujocoCalibration, diss: dict | None, paths: dict, argv) -> dict[str, Any]:
+    """The JSON record: the subject, the parameters by their MuJoCo names, the mass rule, the
+    achieved errors against the reference, the verdicts, provenance and the files written."""
     subject = scene.head.name
-    stem = file_stem("mujoco", scene)
-    paths = {"default_class_mjcf": out_dir / f"{stem}_default.xml",
-             "scene_mjcf": out_dir / f"{stem}_drop.xml", "json": out_dir / f"{stem}.json"}
-    refuse_overwrite(paths, bool(kw.get("force", False)))
-    diss = None
-    if kw.get("restitution") is not None and float(kw["restitution"]) != 1.0:
-        # stiffness, shape and damping fitted together to the Hunt-Crossley reference
-        diss = {"restitution": float(kw["restitution"]), "damping_formula": kw.get("damping_formula", "exact")}
-    cal = calibrate(scene, heights, max_rollouts=int(kw.get("max_rollouts", 100)), dissipation=diss)
     keys = ("height_m", "peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct",
             "curve_rms_pct", "rebound_velocity_ratio", "mujoco", "hertz", "error", "reference_restitution",
             "restitution_err")
     achieved = [{k: a[k] for k in keys if k in a} for a in cal.achieved]
-    record: dict[str, Any] = {
+    return {
         "engine": "mujoco",
         "engine_version": mujoco.__version__,
         "subject": subject,
@@ -222,9 +155,46 @@ def export(subject: str | DropScene, timestep_s: float | None, heights_m: Sequen
                         "converged": cal.converged, "tol_pct": cal.tol_pct, "message": cal.message,
                         "start_solref": list(cal.start_solref), "start_solimp": list(cal.start_solimp)},
         "restitution": cal.restitution and {k: v for k, v in cal.restitution.items() if k != "elastic_achieved"},
-        "provenance": provenance(kw.get("argv")),
+        "provenance": provenance(argv),
         "files": {k: str(p) for k, p in paths.items()},
     }
+
+
+def export(subject: str | DropScene, timestep_s: float | None, heights_m: Sequence[float] | None, out_dir,
+           **kw: Any) -> dict:
+    """Calibrate MuJoCo for ``subject`` (a registry name, or a DropScene for a custom head
+    or surface) at ``timestep_s`` over ``heights_m`` (one height: single_height mode;
+    several: one set fitted jointly) and write the three files.
+
+    Keyword options: surface ("aluminium"), integrator/solver/cone/condim/duration_s
+    (EngineSettings), max_rollouts (100), restitution (None or a target e, e.g. 0.75: the
+    target becomes the Hunt–Crossley reference and solref's damping D is fitted with S and
+    solimp; ``restitution`` in the record then holds D and the achieved restitution per
+    height), damping_formula ("exact"), timestep_search (False: also run max_timestep_within),
+    force (False: refuse to replace existing files), argv (the command line recorded).
+    Returns the JSON record (a dict) with ``files`` listing the paths written.
+    """
+    out_dir = Path(out_dir)
+    timestep_s = DEFAULT_TIMESTEP_S if timestep_s is None else float(timestep_s)
+    heights = [float(h) for h in (heights_m or (0.15, 0.3, 0.6, 1.0, 2.0))]
+    settings = EngineSettings(timestep_s=timestep_s, **{k: kw[k] for k in _SETTINGS_KEYS if k in kw})
+    if isinstance(subject, DropScene):
+        scene = subject.with_(height_m=heights[0], contact_velocity_mps=None).with_settings(
+            timestep_s=timestep_s, **{k: kw[k] for k in _SETTINGS_KEYS if k in kw})
+    else:
+        scene = registry.drop(registry.canonical_subject(subject), kw.get("surface", "aluminium"), heights[0],
+                              settings=settings)
+    subject = scene.head.name
+    stem = file_stem("mujoco", scene)
+    paths = {"default_class_mjcf": out_dir / f"{stem}_default.xml",
+             "scene_mjcf": out_dir / f"{stem}_drop.xml", "json": out_dir / f"{stem}.json"}
+    refuse_overwrite(paths, bool(kw.get("force", False)))
+    diss = None
+    if kw.get("restitution") is not None and float(kw["restitution"]) != 1.0:
+        # stiffness, shape and damping fitted together to the Hunt-Crossley reference
+        diss = {"restitution": float(kw["restitution"]), "damping_formula": kw.get("damping_formula", "exact")}
+    cal = calibrate(scene, heights, max_rollouts=int(kw.get("max_rollouts", 100)), dissipation=diss)
+    record = _record(scene, cal, diss, paths, kw.get("argv"))
     if cal.mode == "single_height":
         from hertz_head_drop.engines.mujoco import BACKEND
         record["single_height_note"] = BACKEND.single_height_note

@@ -30,21 +30,19 @@ Counting: ``rollouts`` = parameter sets simulated (each over every fitted height
 """
 from __future__ import annotations
 
-import json
 import math
 import time
-from dataclasses import asdict, dataclass
-from typing import Any, Sequence
+from typing import Sequence
 
 import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 from scipy import optimize
 
-from hertz_head_drop.engines.metrics import worst_err_pct
 from hertz_head_drop.engines.metrics import curve_rms_pct, metrics
 from hertz_head_drop.engines.base import EngineError, scene_heights
 from hertz_head_drop.engines.hertz import HertzEngine, peaks_gravity
+from hertz_head_drop.engines.mujoco.calibration_record import MujocoCalibration
 from hertz_head_drop.engines.mujoco.drop import MujocoEngine, hertz_start_params, impedance
 from hertz_head_drop.scenes import DropScene
 
@@ -60,65 +58,6 @@ TOL_DISSIPATIVE_PCT = 2.0  # peak, pulse width, compression vs the Hunt-Crossley
 # weight of the a(t) residuals in a dissipative fit: the targets are the scalars, and at
 # weight 1 the curve (6-7 % RMS, the damping forms differ) holds them ~1 % further off
 W_CURVE_DISSIPATIVE = 0.3
-
-
-@dataclass
-class MujocoCalibration:
-    """Result of a MuJoCo calibration against Hertz (with gravity during contact)."""
-
-    subject: str
-    solref: tuple
-    solimp: tuple
-    mass_kg: float
-    radius_m: float
-    stiffness_N_per_m1p5: float
-    timestep_s: float
-    integrator: str
-    solver: str
-    cone: str
-    condim: int
-    heights_m: list
-    mode: str
-    rollouts: int
-    simulations: int
-    wall_s: float
-    converged: bool
-    achieved: list
-    tol_pct: float
-    optimizer_status: int = 0
-    message: str = ""
-    start_solref: tuple = ()
-    start_solimp: tuple = ()
-    restitution: dict | None = None
-    mujoco_version: str = mujoco.__version__
-    surface: str = "aluminium"
-
-    def params(self) -> dict[str, Any]:
-        """Engine parameters by their MuJoCo names."""
-        return {"solref": [float(v) for v in self.solref], "solimp": [float(v) for v in self.solimp],
-                "condim": int(self.condim), "cone": self.cone, "integrator": self.integrator,
-                "solver": self.solver, "timestep": float(self.timestep_s), "priority": 1}
-
-    def params_for_mass(self, mass_kg: float) -> dict[str, Any]:
-        """solref for a body of another (effective) mass with the same contact force:
-        F = m (d/dmax)^2 S x  =>  S' = S m / m' (and D' = D m / m')."""
-        f = self.mass_kg / float(mass_kg)
-        p = self.params()
-        p["solref"] = [self.solref[0] * f, self.solref[1] * f]
-        p["mass_kg"] = float(mass_kg)
-        return p
-
-    def worst_err_pct(self) -> float:
-        return worst_err_pct(self.achieved)
-
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["solref"], d["solimp"] = list(self.solref), list(self.solimp)
-        d["start_solref"], d["start_solimp"] = list(self.start_solref), list(self.start_solimp)
-        return d
-
-    def to_json(self, **kw) -> str:
-        return json.dumps(self.to_dict(), indent=kw.pop("indent", 2), **kw)
 
 
 # ------------------------------------------------------------------------------------
@@ -290,34 +229,18 @@ def _achieved(scene: DropScene, heights, solref, solimp, dissipation: dict | Non
     return out
 
 
-def calibrate(scene: DropScene, heights_m: Sequence[float] | None = None, max_rollouts: int = 100,
-              fit_shape: bool = True, tol_pct: float | None = None, nthread: int = 1,
-              dissipation: dict | None = None) -> MujocoCalibration:
-    """Fit solref/solimp to Hertz at the scene's settings (timestep, integrator...).
+class _Budget(Exception):
+    """The rollout budget is spent."""
 
-    heights_m: None -> the scene's own height (single-height mode); a list of one height
-    -> single; several -> one parameter set fitted jointly (multi_height).
-    ``max_rollouts`` bounds the parameter sets simulated. ``fit_shape=False`` fits S only.
-    ``nthread``: rollout threads (default 1, the one-core cost the targets are stated for).
-    ``dissipation``: None (elastic Hertz) or {"restitution": e, "damping_formula": f}: the
-    target is then the Hunt–Crossley reference and the damping D (solref (-S, -D)) is fitted
-    with S and the shape; converged also needs |restitution error| <= RESTITUTION_TOL.
-    MuJoCo's damping m (d/dmax) D xdot is linear in xdot, the reference's alpha k x^1.5 xdot
-    is not: the achieved rows say how close it gets.
-    """
-    t_start = time.perf_counter()
-    heights = [scene.drop_height_m] if heights_m is None else sorted(float(h) for h in heights_m)
-    mode = "single_height" if len(heights) == 1 else "multi_height"
-    tol = tol_pct if tol_pct is not None else (TOL_DISSIPATIVE_PCT if dissipation else
-                                               TOL_SINGLE_PCT if mode == "single_height" else TOL_MULTI_PCT)
-    dissipation = dissipation or None
-    prob = _Problem(scene, heights, nthread=nthread, dissipation=dissipation)
+
+def _start(scene: DropScene, heights, prob: _Problem, dissipation: dict | None, fit_shape: bool):
+    """(p0, lo, hi, free, start solref, start solimp): the closed-form start map, the bounds, and the
+    entries of p that are fitted (ln S, power, ln d0; and ln D for a dissipative fit)."""
     sol0, imp0 = start_params(scene, heights)
-    dmax = imp0[1]
     p0 = _pack(sol0, imp0)
     # width (p[1]) and midpoint (p[2]) are never free (see ``free`` below): no bounds
     lo = np.array([p0[0] - 3, np.nan, np.nan, 1.0, math.log(1e-4)])
-    hi = np.array([p0[0] + 3, np.nan, np.nan, 20.0, math.log(0.9 * dmax)])
+    hi = np.array([p0[0] + 3, np.nan, np.nan, 20.0, math.log(0.9 * imp0[1])])
     if dissipation is not None:
         e_ref = float(np.mean([r.info["dissipation"]["coefficient_of_restitution"] for r in prob.refs]))
         lnD0 = math.log(damping_start(scene, heights, imp0, e_ref))
@@ -329,11 +252,15 @@ def calibrate(scene: DropScene, heights_m: Sequence[float] | None = None, max_ro
     free = np.array([0, 3, 4]) if fit_shape else np.array([0])
     if dissipation is not None:
         free = np.append(free, 5)
-    cache: dict[bytes, np.ndarray] = {}
-    best = {"cost": math.inf}  # least_squares evaluates x0 first (max_nfev >= 1), so "p" is always set
+    return p0, lo, hi, free, sol0, imp0
 
-    class _Budget(Exception):
-        pass
+
+def _least_squares(prob: _Problem, p0, lo, hi, free, dmax: float, max_rollouts: int, w_curve: float):
+    """Bounded trf least squares over ``p[free]``, Jacobians by forward differences evaluated as
+    one batched rollout; (status, message, fitted p). When the budget runs out: the best point
+    so far (least_squares evaluates x0 first, so there is one)."""
+    cache: dict[bytes, np.ndarray] = {}
+    best = {"cost": math.inf}
 
     def full(q):
         p = p0.copy()
@@ -347,7 +274,7 @@ def calibrate(scene: DropScene, heights_m: Sequence[float] | None = None, max_ro
                 raise _Budget()
             trajs = prob.run([_unpack(p, dmax) for p in todo])
             for p, row in zip(todo, trajs):
-                res = prob.residuals(row, w_curve=W_CURVE_DISSIPATIVE if dissipation else 1.0)
+                res = prob.residuals(row, w_curve=w_curve)
                 cache[p.tobytes()] = res
                 c = float(res @ res)
                 if c < best["cost"]:
@@ -373,9 +300,47 @@ def calibrate(scene: DropScene, heights_m: Sequence[float] | None = None, max_ro
     try:
         r = optimize.least_squares(fun, p0[free], jac=jac, bounds=(lo[free], hi[free]), method="trf",
                                    x_scale="jac", max_nfev=max_rollouts, xtol=1e-6, ftol=1e-6, gtol=1e-8)
-        status, rmsg, p_fit = int(r.status), r.message, full(r.x)
+        return int(r.status), r.message, full(r.x)
     except _Budget:
-        status, rmsg, p_fit = 0, f"rollout budget {max_rollouts} exhausted; best point so far returned", best["p"]
+        return 0, f"rollout budget {max_rollouts} exhausted; best point so far returned", best["p"]
+
+
+def _restitution(dissipation: dict, ach: list[dict], solref) -> dict:
+    """The dissipative fit's record: D, the reference and achieved restitutions, the worst error."""
+    worst_de = max(abs(a.get("restitution_err", math.inf)) for a in ach)
+    return {"target": dissipation["restitution"], "damping_formula": dissipation.get("damping_formula", "exact"),
+            "D": -float(solref[1]), "reference": "Hunt-Crossley F = k x^1.5 (1 + alpha xdot)",
+            "reference_restitution": [a.get("reference_restitution") for a in ach],
+            "rebound_velocity_ratio": [a.get("rebound_velocity_ratio") for a in ach],
+            "worst_restitution_err": worst_de, "tol": RESTITUTION_TOL}
+
+
+def calibrate(scene: DropScene, heights_m: Sequence[float] | None = None, max_rollouts: int = 100,
+              fit_shape: bool = True, tol_pct: float | None = None, nthread: int = 1,
+              dissipation: dict | None = None) -> MujocoCalibration:
+    """Fit solref/solimp to Hertz at the scene's settings (timestep, integrator...).
+
+    heights_m: None -> the scene's own height (single-height mode); a list of one height
+    -> single; several -> one parameter set fitted jointly (multi_height).
+    ``max_rollouts`` bounds the parameter sets simulated. ``fit_shape=False`` fits S only.
+    ``nthread``: rollout threads (default 1, the one-core cost the targets are stated for).
+    ``dissipation``: None (elastic Hertz) or {"restitution": e, "damping_formula": f}: the
+    target is then the Hunt–Crossley reference and the damping D (solref (-S, -D)) is fitted
+    with S and the shape; converged also needs |restitution error| <= RESTITUTION_TOL.
+    MuJoCo's damping m (d/dmax) D xdot is linear in xdot, the reference's alpha k x^1.5 xdot
+    is not: the achieved rows say how close it gets.
+    """
+    t_start = time.perf_counter()
+    heights = [scene.drop_height_m] if heights_m is None else sorted(float(h) for h in heights_m)
+    mode = "single_height" if len(heights) == 1 else "multi_height"
+    tol = tol_pct if tol_pct is not None else (TOL_DISSIPATIVE_PCT if dissipation else
+                                               TOL_SINGLE_PCT if mode == "single_height" else TOL_MULTI_PCT)
+    dissipation = dissipation or None
+    prob = _Problem(scene, heights, nthread=nthread, dissipation=dissipation)
+    p0, lo, hi, free, sol0, imp0 = _start(scene, heights, prob, dissipation, fit_shape)
+    dmax = imp0[1]
+    status, rmsg, p_fit = _least_squares(prob, p0, lo, hi, free, dmax, max_rollouts,
+                                         W_CURVE_DISSIPATIVE if dissipation else 1.0)
     solref, solimp = _unpack(p_fit, dmax)
     wall = time.perf_counter() - t_start
     ach = _achieved(scene, heights, solref, solimp, dissipation)
@@ -386,16 +351,9 @@ def calibrate(scene: DropScene, heights_m: Sequence[float] | None = None, max_ro
            f"{max(abs(a[k]) for a in ach for k in keys):.3f} % vs tolerance {tol} %")
     restitution = None
     if dissipation is not None:
-        de = [a.get("restitution_err", math.inf) for a in ach]
-        worst_de = max(abs(v) for v in de)
-        within = within and worst_de <= RESTITUTION_TOL
-        msg += f"; worst |restitution err| {worst_de:.4f} vs tolerance {RESTITUTION_TOL}"
-        restitution = {"target": dissipation["restitution"], "damping_formula": dissipation.get("damping_formula",
-                                                                                               "exact"),
-                       "D": -float(solref[1]), "reference": "Hunt-Crossley F = k x^1.5 (1 + alpha xdot)",
-                       "reference_restitution": [a.get("reference_restitution") for a in ach],
-                       "rebound_velocity_ratio": [a.get("rebound_velocity_ratio") for a in ach],
-                       "worst_restitution_err": worst_de, "tol": RESTITUTION_TOL}
+        restitution = _restitution(dissipation, ach, solref)
+        within = within and restitution["worst_restitution_err"] <= RESTITUTION_TOL
+        msg += f"; worst |restitution err| {restitution['worst_restitution_err']:.4f} vs tolerance {RESTITUTION_TOL}"
     return MujocoCalibration(
         subject=scene.head.name, solref=tuple(solref), solimp=tuple(solimp), mass_kg=scene.mass_kg,
         radius_m=scene.head.radius_m, stiffness_N_per_m1p5=scene.stiffness_N_per_m1p5,
@@ -405,57 +363,6 @@ def calibrate(scene: DropScene, heights_m: Sequence[float] | None = None, max_ro
         achieved=ach, tol_pct=tol, optimizer_status=status, message=msg,
         start_solref=tuple(sol0), start_solimp=tuple(imp0), surface=scene.surface.name,
         restitution=restitution)
-
-
-# ------------------------------------------------------------------------------------
-def scene_for(cal: MujocoCalibration, height_m: float, timestep_s: float | None = None,
-              gravity_mps2: float = 9.81) -> DropScene:
-    """A drop scene carrying exactly what the calibration holds for (m, R, k, settings)."""
-    from hertz_head_drop.scenes.scene import EngineSettings, Head, Surface
-    head = Head(name=cal.subject, mass_kg=cal.mass_kg, radius_m=cal.radius_m, modulus_Pa=1e6, poisson=0.45,
-                stiffness_N_per_m1p5=cal.stiffness_N_per_m1p5)
-    surf = Surface(name=cal.surface, modulus_Pa=70e9, poisson=0.33)
-    st = EngineSettings(timestep_s=timestep_s or cal.timestep_s, integrator=cal.integrator, solver=cal.solver,
-                        cone=cal.cone, condim=cal.condim)
-    return DropScene(name=f"{cal.subject}_{height_m:g}m", head=head, surface=surf, height_m=float(height_m),
-                     settings=st, gravity_mps2=gravity_mps2)
-
-
-def max_timestep_within(cal: MujocoCalibration, tol_pct: float = 1.0, grid=None,
-                        heights_m: Sequence[float] | None = None) -> dict[str, Any]:
-    """Largest timestep (on ``grid``, default 24 log-spaced values 1e-5..2e-3 s) at which
-    the calibrated parameters stay within ``tol_pct`` of Hertz in peak acceleration at
-    every calibrated height, *and* every finer grid timestep does too (contiguous from
-    the finest). Parameters are not refitted per timestep. Returns the table as well."""
-    grid = np.geomspace(1e-5, 2e-3, 24) if grid is None else np.sort(np.asarray(grid, float))
-    heights = list(heights_m or cal.heights_m)
-    eng = MujocoEngine(solref=cal.solref, solimp=cal.solimp, check_timestep=False)
-    rows, best, best_all, ok, ok_all = [], None, None, True, True
-    for dt in grid:
-        worst = {"peak": 0.0, "pulse": 0.0, "xmax": 0.0}
-        for h in heights:
-            sc = scene_for(cal, h, float(dt))
-            hp = peaks_gravity(sc.mass_kg, sc.stiffness_N_per_m1p5, sc.v0_mps, sc.gravity_mps2)
-            ref = {"peak": float(hp.peak_accel_mps2), "pulse": float(hp.pulse_width_s),
-                   "xmax": float(hp.max_compression_m)}
-            try:
-                s = _fast_metrics(eng.simulate(sc))
-            except EngineError:
-                s = None
-            for key in worst:
-                err = math.inf if s is None else abs(100 * (s[key] / ref[key] - 1))
-                worst[key] = max(worst[key], err)
-        rows.append({"timestep_s": float(dt), "worst_peak_accel_err_pct": float(worst["peak"]),
-                     "worst_pulse_width_err_pct": float(worst["pulse"]),
-                     "worst_max_compression_err_pct": float(worst["xmax"])})
-        ok = ok and worst["peak"] <= tol_pct
-        ok_all = ok_all and max(worst.values()) <= tol_pct
-        best = float(dt) if ok else best
-        best_all = float(dt) if ok_all else best_all
-    return {"max_timestep_s": best, "max_timestep_all_metrics_s": best_all, "tol_pct": tol_pct,
-            "limited_by_grid": best is not None and best >= float(grid[-1]), "heights_m": heights, "grid": rows,
-            "calibrated_at_s": cal.timestep_s}
-
 
 
 def tuned(scenes, timestep_s: float, restitution: float | None = None, damping_formula: str = "exact"):

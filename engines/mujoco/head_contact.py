@@ -250,34 +250,44 @@ class HeadContact:
         self._law = None
         self._scaled = None
         if mode == "applied":
-            self.notes += switch_off_head_floor(model, self.geoms, self.floor)
-            self.notes.append("the native head-floor contact is switched off (contype/conaffinity bits); "
-                              "F = k x^1.5 (1 + alpha xdot) is applied at the deepest head point each step")
-            self._law = HertzForce(model, self.body, self.geoms, self.floor, self.k,
-                                   alpha_s_per_m if alpha_s_per_m is not None else 0.0)
-            if restitution is not None:
-                self._law.on_touch = self._impact_alpha
+            self._setup_applied(alpha_s_per_m, restitution)
         else:
-            if p is None or "solref" not in p:
-                raise HeadContactError("HeadContact mode 'scaled' needs params=EXPORT.json (a MuJoCo export: solref, "
-                                       "solimp and the mass they were calibrated at)")
-            pr = int(model.geom_priority[self.floor]) + 1
-            low = [g for g in self.geoms if int(model.geom_priority[g]) < pr]
-            for g in low:
-                model.geom_priority[g] = pr
-            if low:   # without it MuJoCo mixes the head's solref with the floor's (solmix) and the law is lost
-                self.notes.append(f"priority {pr} given to the head geoms (above the floor's) so their solref/solimp "
-                                  "govern the head-floor contact")
-            self._scaled = MassScaledContact(model, self.body, self.geoms, self.floor, p["solref"], p["solimp"],
-                                             float(p["mass_kg"]))
-            self.notes.append("diagexact is turned on (a global option: every contact of the model now uses the exact "
-                              "effective mass); the head geoms' solref/solimp are rescaled for m_eff before each step")
+            self._setup_scaled(p)
         self.m_eff_kg = math.nan
         self.alpha_s_per_m = float(alpha_s_per_m or 0.0)
         self.impact_speed_mps = math.nan
         if not quiet:
             for n in self.notes:
                 print(f"HeadContact: {n}")
+
+    def _setup_applied(self, alpha_s_per_m, restitution) -> None:
+        """Mode 'applied': the native head-floor contact off, the law applied at the deepest point."""
+        model = self.model
+        self.notes += switch_off_head_floor(model, self.geoms, self.floor)
+        self.notes.append("the native head-floor contact is switched off (contype/conaffinity bits); "
+                          "F = k x^1.5 (1 + alpha xdot) is applied at the deepest head point each step")
+        self._law = HertzForce(model, self.body, self.geoms, self.floor, self.k,
+                               alpha_s_per_m if alpha_s_per_m is not None else 0.0)
+        if restitution is not None:
+            self._law.on_touch = self._impact_alpha
+
+    def _setup_scaled(self, p) -> None:
+        """Mode 'scaled': the export's solref/solimp rescaled for m_eff before each step (diagexact)."""
+        model = self.model
+        if p is None or "solref" not in p:
+            raise HeadContactError("HeadContact mode 'scaled' needs params=EXPORT.json (a MuJoCo export: solref, "
+                                   "solimp and the mass they were calibrated at)")
+        pr = int(model.geom_priority[self.floor]) + 1
+        low = [g for g in self.geoms if int(model.geom_priority[g]) < pr]
+        for g in low:
+            model.geom_priority[g] = pr
+        if low:   # without it MuJoCo mixes the head's solref with the floor's (solmix) and the law is lost
+            self.notes.append(f"priority {pr} given to the head geoms (above the floor's) so their solref/solimp "
+                              "govern the head-floor contact")
+        self._scaled = MassScaledContact(model, self.body, self.geoms, self.floor, p["solref"], p["solimp"],
+                                         float(p["mass_kg"]))
+        self.notes.append("diagexact is turned on (a global option: every contact of the model now uses the exact "
+                          "effective mass); the head geoms' solref/solimp are rescaled for m_eff before each step")
 
     # -- the per-step work ------------------------------------------------------------------
     def _impact_alpha(self, data) -> None:

@@ -18,7 +18,8 @@ from __future__ import annotations
 import pandas as pd
 
 from hertz_head_drop.engines.base import TargetsReport
-from hertz_head_drop.engines.mujoco.fit import DEFAULT_HEIGHTS_M, calibrate, max_timestep_within
+from hertz_head_drop.engines.mujoco.fit import DEFAULT_HEIGHTS_M, calibrate
+from hertz_head_drop.engines.mujoco.timestep_search import max_timestep_within
 from hertz_head_drop.scenes import registry
 from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 from hertz_head_drop.scenes.scene import EngineSettings
