@@ -19,8 +19,14 @@ def calibrate_for_mass(params: dict, m_eff_kg: float) -> dict:
     """Re-calibrate an exported MuJoCo contact (its subject's k, heights, timestep and settings)
     on a free sphere whose mass is ``m_eff_kg`` (engines.mujoco.fit.calibrate). With
     ``diagexact`` the patched model then sees exactly that mass at the contact, so the law
-    holds there without the compression-range drift of the S m/m' rescaling. An exported
-    damping D keeps its per-unit-mass value (D' = D m/m_eff)."""
+    holds there without the compression-range drift of the S m/m' rescaling.
+
+    A damped export with its restitution record (``--restitution`` e < 1) is re-fitted as it was
+    made: S, the shape and D together against the Hunt-Crossley reference at ``m_eff_kg``
+    (``calibrate(..., dissipation=...)``). Keeping D's damping force instead (D' = D m/m_eff, below)
+    gave the 9mo head on a 3 kg torso a rebound of 0.825 for e = 0.75 (the re-fit: 0.746): a linear
+    damping force's share of the energy falls with the mass behind it. Any other exported damping D
+    keeps its damping force (D' = D m/m_eff)."""
     from dataclasses import replace
     from hertz_head_drop.engines.mujoco.fit import calibrate
     from hertz_head_drop.scenes import EngineSettings, registry
@@ -31,12 +37,26 @@ def calibrate_for_mass(params: dict, m_eff_kg: float) -> dict:
     sc = registry.drop(params["subject"], params.get("surface", "aluminium"), heights[0], settings=st)
     k = float(params.get("contact_stiffness_N_per_m1.5", sc.stiffness_N_per_m1p5))
     sc = sc.with_(head=replace(sc.head, mass_kg=float(m_eff_kg), stiffness_N_per_m1p5=k))
-    cal = calibrate(sc, heights if len(heights) > 1 else None)
-    D = float(params["solref"][1]) * float(params["mass_kg"]) / float(m_eff_kg)
-    return {"solref": [float(cal.solref[0]), D], "solimp": [float(v) for v in cal.solimp],
-            "calibrated_mass_kg": float(m_eff_kg), "converged": bool(cal.converged),
-            "worst_err_pct": float(cal.worst_err_pct()), "tol_pct": cal.tol_pct, "heights_m": heights,
-            "rollouts": cal.rollouts}
+    diss = _dissipation(params)
+    cal = calibrate(sc, heights if len(heights) > 1 else None, dissipation=diss)
+    D = (float(cal.solref[1]) if diss else
+         float(params["solref"][1]) * float(params["mass_kg"]) / float(m_eff_kg))
+    out = {"solref": [float(cal.solref[0]), D], "solimp": [float(v) for v in cal.solimp],
+           "calibrated_mass_kg": float(m_eff_kg), "converged": bool(cal.converged),
+           "worst_err_pct": float(cal.worst_err_pct()), "tol_pct": cal.tol_pct, "heights_m": heights,
+           "rollouts": cal.rollouts}
+    if diss:
+        out["restitution"] = {k: cal.restitution[k] for k in ("target", "damping_formula", "D",
+                                                              "rebound_velocity_ratio", "worst_restitution_err", "tol")}
+    return out
+
+
+def _dissipation(params: dict) -> dict | None:
+    """The export's own dissipative target ({restitution, damping_formula}), None for an elastic one."""
+    r = params.get("restitution")
+    if not isinstance(r, dict) or r.get("target") is None or float(r["target"]) >= 1.0:
+        return None
+    return {"restitution": float(r["target"]), "damping_formula": r.get("damping_formula", "exact")}
 
 
 def _patch_geoms(spec, model, head: IsolatedHead, solref, solimp, condim: int, strike_rot) -> dict:
