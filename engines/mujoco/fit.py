@@ -39,7 +39,7 @@ import numpy as np
 from mujoco import rollout as mj_rollout
 from scipy import optimize
 
-from hertz_head_drop.engines.metrics import curve_rms_pct, metrics
+from hertz_head_drop.engines.metrics import _crossing, curve_rms_pct, metrics
 from hertz_head_drop.engines.base import EngineError, scene_heights
 from hertz_head_drop.engines.hertz import HertzEngine, peaks_gravity
 from hertz_head_drop.engines.mujoco.calibration_record import MujocoCalibration
@@ -150,8 +150,7 @@ def _fast_metrics(tr) -> dict | None:
     if not after.any() or i1 == 0:
         return None
     i2 = i1 + int(np.argmax(after))
-    t0 = t[i1 - 1] + (t[i1] - t[i1 - 1]) * (-x[i1 - 1]) / (x[i1] - x[i1 - 1])
-    t1 = t[i2 - 1] + (t[i2] - t[i2 - 1]) * (-x[i2 - 1]) / (x[i2] - x[i2 - 1])
+    t0, t1 = _crossing(t, x, i1 - 1, i1), _crossing(t, x, i2 - 1, i2)
     vin = np.interp(t0, t, tr.v_mps)
     vout = np.interp(t1, t, tr.v_mps)
     return {"t0": t0, "pulse": t1 - t0, "peak": float(tr.a_mps2[i1 - 1:i2 + 1].max()),
