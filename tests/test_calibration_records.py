@@ -19,6 +19,9 @@ require("pybullet")
 
 from hertz_head_drop.engines.mujoco.fit import calibrate, max_timestep_within  # noqa: E402
 from hertz_head_drop.engines.pybullet import fit as pf  # noqa: E402
+from hertz_head_drop.engines.pybullet import restitution as pr  # noqa: E402
+from hertz_head_drop.engines.pybullet import scheduled as ps  # noqa: E402
+from hertz_head_drop.engines.pybullet import speed_law as psl  # noqa: E402
 from hertz_head_drop.engines.pybullet.drop import pybullet_version  # noqa: E402
 
 ERR = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct", "curve_rms_pct")
@@ -26,7 +29,7 @@ ERR = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct", "
 
 def test_pybullet_scheduled_record_with_its_defaults():
     t0 = time.perf_counter()
-    cal = pf.scheduled("neonate")                          # defaults: 0.15/0.30/2.0 m, dt 1e-4, "hertz", 2.5 %
+    cal = ps.scheduled("neonate")                          # defaults: 0.15/0.30/2.0 m, dt 1e-4, "hertz", 2.5 %
     elapsed = time.perf_counter() - t0
     assert cal.params == {"contactStiffness": None, "contactDamping": 0.0, "lateralFriction": 0.5, "schedule": "hertz"}
     assert (cal.criterion, cal.mode, cal.subject) == ("schedule", "scheduled", "neonate")
@@ -42,14 +45,14 @@ def test_pybullet_scheduled_record_with_its_defaults():
 def test_pybullet_scheduled_with_a_callable_that_misses():
     def plain_sqrt(x_m, u_mps, dt_s):       # K = k sqrt(x): the literal schedule, 1.2-3 % low
         return 177905.2 * math.sqrt(max(x_m, 1e-7))
-    cal = pf.scheduled("neonate", (0.3,), DT, plain_sqrt, tol_pct=0.5)
+    cal = ps.scheduled("neonate", (0.3,), DT, plain_sqrt, tol_pct=0.5)
     assert cal.params["schedule"] == "plain_sqrt"
     assert not cal.converged and cal.message == "some peak/pulse/compression error exceeds 0.5 %"
     assert abs(cal.achieved[0]["peak_accel_err_pct"]) > 0.5
 
 
 def test_pybullet_restitution_record():
-    cal = pf.damping_for_restitution("aprica", 0.376, DT, 0.75)
+    cal = pr.damping_for_restitution("aprica", 0.376, DT, 0.75)
     K, C = cal.params["contactStiffness"], cal.params["contactDamping"]
     assert set(cal.params) == {"contactStiffness", "contactDamping", "lateralFriction"} and cal.params["lateralFriction"] == 0.5
     assert (cal.criterion, cal.mode, cal.subject, cal.heights_m) == ("restitution", "restitution", "aprica", [0.376])
@@ -64,12 +67,12 @@ def test_pybullet_restitution_record():
         assert ex["damping_effect_pct"][k] == pytest.approx(cal.achieved[0][k] - ex["undamped"][k], abs=1e-12)
     assert ex["undamped"]["rebound_velocity_ratio"] > 0.75
     assert cal.evaluations >= 3 and cal.simulations > cal.evaluations   # + the K fit's own simulations
-    given = pf.damping_for_restitution("aprica", 0.376, DT, 0.75, contact_stiffness=K)
+    given = pr.damping_for_restitution("aprica", 0.376, DT, 0.75, contact_stiffness=K)
     assert given.extra["stiffness_criterion"] == "given" and given.params["contactDamping"] == pytest.approx(C, rel=1e-4)
 
 
 def test_pybullet_restitution_budget_exhausted_is_not_converged():
-    cal = pf.damping_for_restitution("aprica", 0.376, DT, 0.75, contact_stiffness=1.2e5, max_evaluations=2)
+    cal = pr.damping_for_restitution("aprica", 0.376, DT, 0.75, contact_stiffness=1.2e5, max_evaluations=2)
     assert not cal.converged and cal.message == "evaluation budget of 2 exhausted" and cal.evaluations <= 2
 
 
@@ -132,11 +135,11 @@ def test_mujoco_converged_means_within_the_tolerance():
 
 
 def test_pybullet_speed_law_deviation_recomputed_from_its_fits():
-    law = pf.stiffness_law("neonate", (0.15, 0.30, 2.0), DT)
+    law = psl.stiffness_law("neonate", (0.15, 0.30, 2.0), DT)
     v = np.array([f["v0_mps"] for f in law["fits"]])
     K = np.array([f["contactStiffness"] for f in law["fits"]])
     p, logc = np.polyfit(np.log(v), np.log(K), 1)          # K = c v0^p, least squares in log-log
     assert law["p"] == pytest.approx(p, rel=1e-12) and law["c"] == pytest.approx(math.exp(logc), rel=1e-12)
     assert law["max_law_deviation_pct"] == pytest.approx(100 * np.max(np.abs(np.exp(logc) * v ** p / K - 1)), rel=1e-9)
     assert law["simulations"] == sum(f["simulations"] for f in law["fits"]) and law["converged"]
-    assert pf.stiffness_for_speed(law, 2.0) == pytest.approx(law["c"] * 2.0 ** law["p"], rel=1e-12)
+    assert psl.stiffness_for_speed(law, 2.0) == pytest.approx(law["c"] * 2.0 ** law["p"], rel=1e-12)

@@ -27,6 +27,7 @@ p = require("pybullet")
 from hertz_head_drop.engines.mujoco.export import export as mj_export  # noqa: E402
 from hertz_head_drop.engines.mujoco.fit import calibrate  # noqa: E402
 from hertz_head_drop.engines.pybullet import fit as pf  # noqa: E402
+from hertz_head_drop.engines.pybullet import scheduled as ps  # noqa: E402
 from hertz_head_drop.engines.pybullet.drop import PybulletEngine  # noqa: E402
 from hertz_head_drop.engines.pybullet.export import export as pb_export  # noqa: E402
 from hertz_head_drop.scenes import registry  # noqa: E402
@@ -253,7 +254,7 @@ def test_pybullet_scheduled_within_0p1pct(subject):
     """Claim: ~0.05 % at dt 1e-4 (measured 0.02-0.05 %). Tolerance 0.1 %: above the measured worst,
     below the 0.15 % that a predictor without its dt^2 term gives. The engine's own scheduled run
     and the test's loop with the textbook schedule must both meet it."""
-    cal = pf.scheduled(subject, (0.15, 0.30, 2.0), DT, "hertz")
+    cal = ps.scheduled(subject, (0.15, 0.30, 2.0), DT, "hertz")
     assert cal.converged
     for h in (0.15, 0.3, 2.0):
         s = _scene(subject, h)

@@ -23,6 +23,10 @@ from tests.test_claims_engines import DT, G, _errors, _measure, _scene, hertz_od
 require("pybullet")
 
 from hertz_head_drop.engines.pybullet import fit as pf  # noqa: E402
+from hertz_head_drop.engines.pybullet import restitution as pr  # noqa: E402
+from hertz_head_drop.engines.pybullet import scheduled as ps  # noqa: E402
+from hertz_head_drop.engines.pybullet import speed_law as psl  # noqa: E402
+from hertz_head_drop.engines.pybullet import tune as pt  # noqa: E402
 from hertz_head_drop.engines.pybullet.drop import PybulletEngine, pybullet_version  # noqa: E402
 from hertz_head_drop.scenes import registry  # noqa: E402
 from hertz_head_drop.scenes.scene import EngineSettings  # noqa: E402
@@ -397,7 +401,7 @@ def test_multi_height_root_criterion_is_a_least_squares_fit():
 
 # ---------------------------------------------------------------- law, tuned engines, trade-off
 def test_stiffness_law_defaults_and_record():
-    law = pf.stiffness_law("neonate")
+    law = psl.stiffness_law("neonate")
     assert [f["height_m"] for f in law["fits"]] == [0.15, 0.3, 0.6, 1.0, 2.0]
     assert (law["subject"], law["criterion"], law["timestep_s"]) == ("neonate", "curve_lsq", 1e-4)
     assert law["law"] == f"contactStiffness = {law['c']:.6g} * v0^{law['p']:.4f} (N/m, v0 in m/s)"
@@ -410,7 +414,7 @@ def test_stiffness_law_defaults_and_record():
 
 
 def test_stiffness_law_passes_criterion_damping_and_surface():
-    law = pf.stiffness_law("neonate", (0.3, 0.6), DT, "peak_accel", contact_damping=5.0, surface="hard_foam")
+    law = psl.stiffness_law("neonate", (0.3, 0.6), DT, "peak_accel", contact_damping=5.0, surface="hard_foam")
     assert law["criterion"] == "peak_accel" and law["converged"]
     for f in law["fits"]:
         s = registry.drop("neonate", "hard_foam", f["height_m"], settings=EngineSettings(timestep_s=DT))
@@ -419,16 +423,16 @@ def test_stiffness_law_passes_criterion_damping_and_surface():
 
 
 def test_scheduled_tolerance_is_on_peak_pulse_and_compression_only():
-    cal = pf.scheduled("neonate", (0.3,), DT, "hertz", tol_pct=0.5)
+    cal = ps.scheduled("neonate", (0.3,), DT, "hertz", tol_pct=0.5)
     # measured: peak/pulse/compression <= 0.02 %, curve RMS ~1.3 % (contact-start alignment)
     assert cal.converged and cal.message == "every peak/pulse/compression error within 0.5 %"
     assert cal.achieved[0]["curve_rms_pct"] > 0.5
 
 
 def test_stiffness_for_speed_and_the_speed_law_engine():
-    assert pf.stiffness_for_speed({"c": 2.0, "p": 0.5}, 4) == 4.0
+    assert psl.stiffness_for_speed({"c": 2.0, "p": 0.5}, 4) == 4.0
     law = {"c": 5e4, "p": 0.4}
-    eng = pf._SpeedLawPybullet(law)
+    eng = psl._SpeedLawPybullet(law)
     try:
         assert eng.name == "pybullet" and eng.engine.contact_stiffness == 5e4
         s = _scene("neonate", 0.6)
@@ -445,7 +449,7 @@ def _common(s):
 
 def test_tuned_single_height_record_and_engine():
     s = _scene("neonate", 0.3)
-    eng, params = pf.tuned([s, s], 5e-5)                # one distinct height
+    eng, params = pt.tuned([s, s], 5e-5)                # one distinct height
     try:
         K = eng.contact_stiffness
         assert isinstance(eng, PybulletEngine) and eng.contact_damping == 0.0 and eng.schedule is None
@@ -467,9 +471,9 @@ def test_tuned_single_height_record_and_engine():
 
 def test_tuned_speed_law_record_and_engine():
     a, b, c6 = _scene("neonate", 0.15), _scene("neonate", 2.0), _scene("neonate", 0.6)
-    eng, params = pf.tuned([b, a, c6, a], DT)
+    eng, params = pt.tuned([b, a, c6, a], DT)
     try:
-        assert isinstance(eng, pf._SpeedLawPybullet)
+        assert isinstance(eng, psl._SpeedLawPybullet)
         law = eng.law
         assert [f["height_m"] for f in law["fits"]] == [0.15, 0.6, 2.0] and law["timestep_s"] == DT
         assert set(params) == {"engine", "criterion", "contactDamping", "mode", "contactStiffness", "converged",
@@ -494,7 +498,7 @@ def test_tuned_speed_law_record_and_engine():
 
 def test_tuned_scheduled_record_and_engine():
     s = _scene("aprica", 0.376)
-    eng, params = pf.tuned_scheduled([s], DT)
+    eng, params = pt.tuned_scheduled([s], DT)
     try:
         assert params == {"engine": "pybullet_scheduled", "subject": "aprica", "surface": "aluminium",
                           "mode": "scheduled", "timestep_s": DT, "mass_kg": s.mass_kg,
@@ -539,13 +543,13 @@ def test_evaluate_params_with_and_without_an_engine(spy):
 
 # ------------------------------------------------------------------------------- restitution
 def test_restitution_defaults(made):
-    cal = pf.damping_for_restitution("neonate")             # 0.30 m, dt 1e-4, e 0.75, K by curve_lsq
+    cal = pr.damping_for_restitution("neonate")             # 0.30 m, dt 1e-4, e 0.75, K by curve_lsq
     assert cal.params["lateralFriction"] == 0.5 and [e.lateral_friction for e in made] == [0.5, 0.5]
     assert cal.heights_m == [0.3] and cal.timestep_s == 1e-4 and cal.extra["target_restitution"] == 0.75
     assert cal.extra["stiffness_criterion"] == "curve_lsq" and cal.converged
     assert abs(cal.extra["achieved_restitution"] - 0.75) < 1e-3                     # documented tol
     assert cal.params["contactStiffness"] == pytest.approx(pf.calibrate("neonate").contact_stiffness, rel=1e-12)
-    peak = pf.damping_for_restitution("neonate", 0.3, DT, 0.75, criterion="peak_accel", surface="hard_foam")
+    peak = pr.damping_for_restitution("neonate", 0.3, DT, 0.75, criterion="peak_accel", surface="hard_foam")
     assert peak.extra["stiffness_criterion"] == "peak_accel" and peak.converged
     s = registry.drop("neonate", "hard_foam", 0.3, settings=EngineSettings(timestep_s=DT))
     got = _errors(pb_drop(s.mass_kg, s.head.radius_m, 0.3, DT, K=peak.params["contactStiffness"]), _ode(s))
@@ -561,7 +565,7 @@ def test_restitution_bracket_reaches_down_to_zero_damping():
     """e = 0.9755 at K = 2e4, just below the undamped 0.9758: the closed form (which takes the
     numerical damping as K dt) overestimates C, the root lies below the first bracket's lower end,
     so the bracket must start at C = 0."""
-    cal = pf.damping_for_restitution("aprica", 0.376, DT, 0.9755, contact_stiffness=2e4)
+    cal = pr.damping_for_restitution("aprica", 0.376, DT, 0.9755, contact_stiffness=2e4)
     assert cal.converged and abs(cal.extra["achieved_restitution"] - 0.9755) < 1e-3
     assert 0 < cal.params["contactDamping"] < cal.extra["closed_form_guess_C"] / 1.5
 
@@ -569,7 +573,7 @@ def test_restitution_bracket_reaches_down_to_zero_damping():
 def test_restitution_above_the_undamped_one_is_refused():
     s = _scene("neonate", 0.3)
     with pytest.raises(ValueError) as ei:
-        pf.damping_for_restitution("neonate", 0.3, DT, 0.99999, contact_stiffness=2e4)
+        pr.damping_for_restitution("neonate", 0.3, DT, 0.99999, contact_stiffness=2e4)
     m = re.fullmatch(r"with contactDamping 0 the restitution is already (0\.\d{4}) < 0\.99999 "
                      r"\(numerical damping K dt\); reduce the timestep", str(ei.value))
     assert m, str(ei.value)
@@ -580,7 +584,7 @@ def test_restitution_above_the_undamped_one_is_refused():
 def test_restitution_bracket_grows_past_a_low_guess():
     """e = 0.2 at K = 1e5: the damped-oscillator C is ~1.5x too small (the unilateral contact
     separates early), so the root lies beyond the first bracket, which must grow to reach it."""
-    cal = pf.damping_for_restitution("neonate", 0.3, DT, 0.2, contact_stiffness=1e5)
+    cal = pr.damping_for_restitution("neonate", 0.3, DT, 0.2, contact_stiffness=1e5)
     s = _scene("neonate", 0.3)
     le = math.log(0.2)
     C0 = 2 * (-le / math.sqrt(math.pi ** 2 + le ** 2)) * math.sqrt(1e5 * s.mass_kg) - 1e5 * DT
@@ -626,22 +630,22 @@ DISS_KEYS = {"height_m", *ERR, "rebound_velocity_ratio", "reference_restitution"
 
 def test_documented_dissipative_tolerances_and_defaults():
     import inspect
-    assert (pf.RESTITUTION_TOL, pf.TOL_DISSIPATIVE_PCT, pf.W_RESTITUTION) == (0.02, 2.0, 10.0)
-    assert inspect.signature(pf.calibrate_dissipative).parameters["max_evaluations"].default == 60
-    assert inspect.signature(pf.damping_for_restitution).parameters["tol"].default == 1e-3
+    assert (pr.RESTITUTION_TOL, pr.TOL_DISSIPATIVE_PCT, pr.W_RESTITUTION) == (0.02, 2.0, 10.0)
+    assert inspect.signature(pr.calibrate_dissipative).parameters["max_evaluations"].default == 60
+    assert inspect.signature(pr.damping_for_restitution).parameters["tol"].default == 1e-3
 
 
 def test_dissipative_reference_is_the_hunt_crossley_ode():
     s = _scene("neonate", 0.3)
-    tr, mh = pf.dissipative_reference(s, 0.6, "hunt_crossley")
+    tr, mh = pr.dissipative_reference(s, 0.6, "hunt_crossley")
     alpha = 3 * (1 - 0.6) / (2 * s.v0_mps)                                 # Hunt & Crossley 1975
     assert tr.info["dissipation"]["damping_alpha_s_per_m"] == pytest.approx(alpha, rel=1e-12)
     want = _hc_ode(s, alpha)
     for q in ("peak_accel_g", "pulse_width_ms", "max_compression_mm"):   # dense ODE vs the engine's events
         assert mh[q] == pytest.approx(want[q], rel=1e-6), q
     assert mh["rebound_velocity_ratio"] == pytest.approx(want["rebound"], rel=1e-8)
-    assert pf.dissipative_reference(s, 0.6, "hunt_crossley")[0] is tr                      # cached
-    tr2, mh2 = pf.dissipative_reference(s, 0.6)                       # default "exact": e achieved exactly
+    assert pr.dissipative_reference(s, 0.6, "hunt_crossley")[0] is tr                      # cached
+    tr2, mh2 = pr.dissipative_reference(s, 0.6)                       # default "exact": e achieved exactly
     assert mh2["rebound_velocity_ratio"] == pytest.approx(0.6, abs=1e-9)
     assert _hc_ode(s, tr2.info["dissipation"]["damping_alpha_s_per_m"])["rebound"] == pytest.approx(0.6, abs=1e-8)
 
@@ -649,7 +653,7 @@ def test_dissipative_reference_is_the_hunt_crossley_ode():
 def test_errors_vs_dissipative_row_against_the_tests_own_measurements():
     s = _scene("neonate", 0.3)
     tr = _sim(s, 2e4, 15.0)
-    row = pf.errors_vs_dissipative(tr, s, 0.6, "hunt_crossley")
+    row = pr.errors_vs_dissipative(tr, s, 0.6, "hunt_crossley")
     assert set(row) == DISS_KEYS and row["height_m"] == 0.3
     alpha = 3 * (1 - 0.6) / (2 * s.v0_mps)
     want = _hc_ode(s, alpha)
@@ -669,9 +673,9 @@ def test_diss_ok_thresholds_are_inclusive_and_ignore_the_curve():
     def r(pk=0.0, pw=0.0, mc=0.0, re=0.0):
         return {"peak_accel_err_pct": pk, "pulse_width_err_pct": pw, "max_compression_err_pct": mc,
                 "curve_rms_pct": 50.0, "restitution_err": re}
-    assert pf._diss_ok([r(pk=-2.0, re=0.02)]) == (True, 2.0, 0.02)
-    assert pf._diss_ok([r(pw=1.0), r(mc=-2.01)]) == (False, 2.01, 0.0)
-    assert pf._diss_ok([r(re=-0.021), r(pk=0.5)]) == (False, 0.5, 0.021)
+    assert pr._diss_ok([r(pk=-2.0, re=0.02)]) == (True, 2.0, 0.02)
+    assert pr._diss_ok([r(pw=1.0), r(mc=-2.01)]) == (False, 2.01, 0.0)
+    assert pr._diss_ok([r(re=-0.021), r(pk=0.5)]) == (False, 0.5, 0.021)
 
 
 @pytest.fixture(scope="module")
@@ -680,7 +684,7 @@ def diss_fit():
     mp = pytest.MonkeyPatch()
     made = _record_engines(mp)
     try:
-        res = pf.calibrate_dissipative(_scene("neonate", 0.3), 0.75)
+        res = pr.calibrate_dissipative(_scene("neonate", 0.3), 0.75)
     finally:
         mp.undo()
     return res, made
@@ -703,7 +707,7 @@ def test_calibrate_dissipative_start_and_record(diss_fit):
     assert (K, C) in [(pytest.approx(a, rel=1e-12), pytest.approx(b, rel=1e-12)) for a, b, _ in eng.runs]
     # the test's own drop at (K, C) against its own Hunt-Crossley ODE
     tr = _sim(s, K, C)
-    alpha = pf.dissipative_reference(s, 0.75)[0].info["dissipation"]["damping_alpha_s_per_m"]
+    alpha = pr.dissipative_reference(s, 0.75)[0].info["dissipation"]["damping_alpha_s_per_m"]
     want = _hc_ode(s, alpha)
     assert want["rebound"] == pytest.approx(0.75, abs=1e-8)              # the "exact" alpha, checked by the ODE
     assert abs(_own_rebound(tr, s) - 0.75) < 0.02                        # RESTITUTION_TOL met (weight 10)
@@ -719,25 +723,25 @@ def test_calibrate_dissipative_start_and_record(diss_fit):
 
 
 def test_calibrate_dissipative_budget(monkeypatch):
-    res = pf.calibrate_dissipative(_scene("neonate", 0.3), 0.75, max_evaluations=3)
+    res = pr.calibrate_dissipative(_scene("neonate", 0.3), 0.75, max_evaluations=3)
     assert res["simulations"] == 3 and not res["converged"]
     assert res["message"].startswith("evaluation budget 3 exhausted; best point so far; worst |err| ")
     # e = 0.98: 2 zeta sqrt(K m) < K dt, so the start is the floor C = 1e-3 (ln C must exist)
     made = _record_engines(monkeypatch)
-    pf.calibrate_dissipative(_scene("neonate", 0.3), 0.98, max_evaluations=1)
+    pr.calibrate_dissipative(_scene("neonate", 0.3), 0.98, max_evaluations=1)
     assert made[0].runs[0][1] == pytest.approx(1e-3, rel=1e-9)
 
 
 def test_dissipative_law_one_height_and_its_engine():
     s = _scene("neonate", 0.3)
-    law = pf.dissipative_law(s, [0.3], DT, 0.75)
+    law = pr.dissipative_law(s, [0.3], DT, 0.75)
     (f,) = law["fits"]
     assert law["simulations"] == f["simulations"] and law["converged"] == f["converged"]
     for name, key in (("stiffness", "contactStiffness"), ("damping", "contactDamping")):
         L = law[name]
         assert L["p"] == 0.0 and L["c"] == pytest.approx(f[key], rel=1e-12) and L["max_law_deviation_pct"] < 1e-9
         assert L["law"] == f"{key} = {L['c']:.6g} * v0^0.0000 (v0 in m/s)"
-    eng = pf._DissipativeLinearPybullet({"stiffness": {"c": 3e4, "p": 0.4}, "damping": {"c": 10.0, "p": 0.2}})
+    eng = pr._DissipativeLinearPybullet({"stiffness": {"c": 3e4, "p": 0.4}, "damping": {"c": 10.0, "p": 0.2}})
     try:
         assert eng.name == "pybullet" and eng.engine.contact_stiffness == 3e4
         info = eng.simulate(_scene("neonate", 0.6)).info
@@ -751,27 +755,29 @@ def test_dissipative_law_one_height_and_its_engine():
 def test_hunt_crossley_schedule_values_and_floor():
     from hertz_head_drop.engines.pybullet.drop import hertz_schedule
     k, m = 177905.2, 0.534
-    sch = pf.hunt_crossley_schedule(k, m, 0.25)
+    sch = ps.hunt_crossley_schedule(k, m, 0.25)
     base = hertz_schedule(k, m, 9.81)
     for x, u in ((2e-3, 1.5), (8e-3, -1.0), (1e-8, 2.4)):
         assert sch(x, u, DT) == pytest.approx(base(x, u, DT) * (1 + 0.25 * u), rel=1e-12)
     assert sch(5e-3, -10.0, DT) == pytest.approx(base(5e-3, -10.0, DT) * 1e-9, rel=1e-12)   # 1 + alpha u < 0
     assert sch.__name__ == "hunt_crossley_schedule(k=177905, alpha=0.25)"
-    moon = pf.hunt_crossley_schedule(k, m, 0.25, g=1.62)
+    moon = ps.hunt_crossley_schedule(k, m, 0.25, g=1.62)
     assert moon(5e-3, 1.0, DT) == pytest.approx(hertz_schedule(k, m, 1.62)(5e-3, 1.0, DT) * 1.25, rel=1e-12)
 
 
 def test_tuned_dissipative_scheduled_record_and_engine():
     s = _scene("neonate", 0.3)
-    eng, params = pf.tuned_dissipative([s], DT, 0.75, "hunt_crossley", scheduled_mode=True)
+    eng, params = pt.tuned_dissipative([s], DT, 0.75, "hunt_crossley", scheduled_mode=True)
     try:
-        assert isinstance(eng, pf._DissipativeScheduledPybullet) and eng.name == "pybullet_scheduled"
+        assert isinstance(eng, ps.DissipativeScheduledPybullet) and eng.name == "pybullet_scheduled"
         alpha = 3 * (1 - 0.75) / (2 * s.v0_mps)
         assert eng.alpha(s) == pytest.approx(alpha, rel=1e-12)
         (row,) = params.pop("achieved")
         assert params == {"subject": "neonate", "surface": "aluminium", "timestep_s": DT, "mass_kg": 0.534,
                           "contact_stiffness_N_per_m1.5": s.stiffness_N_per_m1p5,
-                          "restitution": {"target": 0.75, "damping_formula": "hunt_crossley"},
+                          "restitution": {"target": 0.75, "damping_formula": "hunt_crossley", "alpha_mode": "per_speed",
+                                          "alpha": "alpha re-derived per impact speed: e = 0.75 is the target by "
+                                                   "construction at every height"},
                           "engine": "pybullet_scheduled", "mode": "scheduled",
                           "schedule": "contactStiffness = K_hertz (1 + alpha u) each step, contactDamping 0",
                           "converged": True, "simulations": 1, "worst_err_pct": params["worst_err_pct"],
@@ -793,7 +799,7 @@ def test_tuned_dissipative_scheduled_record_and_engine():
         # on the Moon: the schedule is built with the scene's gravity (exactly the hand-built one's drop)
         moon = s.with_(gravity_mps2=1.62)
         a_moon = eng.alpha(moon)
-        with PybulletEngine(schedule=pf.hunt_crossley_schedule(s.stiffness_N_per_m1p5, 0.534, a_moon, g=1.62)) as ref:
+        with PybulletEngine(schedule=ps.hunt_crossley_schedule(s.stiffness_N_per_m1p5, 0.534, a_moon, g=1.62)) as ref:
             np.testing.assert_array_equal(eng.simulate(moon).x_m, ref.simulate(moon).x_m)
     finally:
         eng.engine.close()
@@ -801,13 +807,15 @@ def test_tuned_dissipative_scheduled_record_and_engine():
 
 def test_tuned_dissipative_speed_law_record():
     a, b, c6 = _scene("neonate", 0.15), _scene("neonate", 2.0), _scene("neonate", 0.6)
-    eng, params = pf.tuned_dissipative([b, a, c6], DT, 0.75, "hunt_crossley")
+    eng, params = pt.tuned_dissipative([b, a, c6], DT, 0.75, "hunt_crossley")
     try:
         law = eng.law
         fits = params["achieved"]
         assert fits is law["fits"] and [f["height_m"] for f in fits] == [0.15, 0.6, 2.0]
         assert (params["engine"], params["mode"], params["restitution"]) == (
-            "pybullet", "speed_law", {"target": 0.75, "damping_formula": "hunt_crossley"})
+            "pybullet", "speed_law", {"target": 0.75, "damping_formula": "hunt_crossley", "alpha_mode": "per_speed",
+                                      "alpha": "alpha re-derived per impact speed: e = 0.75 is the target by "
+                                               "construction at every height"})
         for f in fits:                                          # fitted to the Hunt-Crossley 1975 alpha
             assert f["damping_alpha_s_per_m"] == pytest.approx(3 * 0.25 / (2 * f["v0_mps"]), rel=1e-12)
         assert params["subject"] == "neonate" and params["timestep_s"] == DT and params["mass_kg"] == 0.534
@@ -831,15 +839,15 @@ def test_tuned_dissipative_speed_law_record():
                                                              rel=1e-12)
     finally:
         eng.engine.close()
-    _, one = pf.tuned_dissipative([a], DT, 0.75)
+    _, one = pt.tuned_dissipative([a], DT, 0.75)
     assert one["mode"] == "single_height"
 
 
 # ---------------------------------------------------------------- budgets, failing engines, defaults
 @pytest.mark.parametrize("call", [
     lambda n: pf.calibrate("neonate", (0.3,), DT, max_evaluations=n),
-    lambda n: pf.damping_for_restitution("neonate", 0.3, DT, 0.75, contact_stiffness=2e4, max_evaluations=n),
-    lambda n: pf.calibrate_dissipative(_scene("neonate", 0.3), 0.75, max_evaluations=n),
+    lambda n: pr.damping_for_restitution("neonate", 0.3, DT, 0.75, contact_stiffness=2e4, max_evaluations=n),
+    lambda n: pr.calibrate_dissipative(_scene("neonate", 0.3), 0.75, max_evaluations=n),
 ])
 @pytest.mark.parametrize("n", [0, -3, 2.5])
 def test_a_budget_below_one_evaluation_is_refused(call, n):
@@ -870,14 +878,14 @@ def test_scheduled_names_a_callable_without_a_name():
     class Schedule:                      # a callable object: no __name__
         def __call__(self, x_m, u_mps, dt_s):
             return 1.5 * 177905.2 * math.sqrt(max(x_m, 1e-7))
-    cal = pf.scheduled("neonate", (0.3,), DT, Schedule())
+    cal = ps.scheduled("neonate", (0.3,), DT, Schedule())
     assert cal.params["schedule"] == "callable"
 
 
 def test_law_and_tradeoff_fit_without_damping_by_default():
     """Documented default contactDamping 0: the law's K at 0.3 m is the single-height curve_lsq fit
     with C = 0 (the same deterministic drops), and the trade-off rows report C = 0 and its K."""
-    law = pf.stiffness_law("neonate", (0.3, 0.6), DT)
+    law = psl.stiffness_law("neonate", (0.3, 0.6), DT)
     undamped = pf.calibrate("neonate", (0.3,), DT, "curve_lsq", 0.0)
     assert law["fits"][0]["contactStiffness"] == undamped.contact_stiffness
     df = pf.tradeoff("neonate", criteria=("curve_lsq",))
@@ -885,7 +893,7 @@ def test_law_and_tradeoff_fit_without_damping_by_default():
 
 
 def test_tuned_dissipative_two_heights_is_a_speed_law():
-    eng, params = pf.tuned_dissipative([_scene("neonate", 0.15), _scene("neonate", 0.3)], DT, 0.75)
+    eng, params = pt.tuned_dissipative([_scene("neonate", 0.15), _scene("neonate", 0.3)], DT, 0.75)
     try:
         assert params["mode"] == "speed_law" and [f["height_m"] for f in params["achieved"]] == [0.15, 0.3]
     finally:
@@ -898,13 +906,13 @@ def test_restitution_budget_returns_the_drop_closest_to_the_target(monkeypatch):
     evaluation is one drop."""
     made = _record_engines(monkeypatch)
     s = _scene("aprica", 0.376)
-    cal = pf.damping_for_restitution("aprica", 0.376, DT, 0.75, contact_stiffness=1.2e5, max_evaluations=3)
+    cal = pr.damping_for_restitution("aprica", 0.376, DT, 0.75, contact_stiffness=1.2e5, max_evaluations=3)
     runs = made[0].runs
     assert cal.simulations == cal.evaluations == len(runs) == 3 and not cal.converged
     own = {C: _own_rebound(_sim(s, K, C), s) for K, C, _ in runs}
     closest = min(own, key=lambda C: abs(own[C] - 0.75))
     assert cal.params["contactDamping"] == closest and closest != min(own)
-    given = pf.damping_for_restitution("aprica", 0.376, DT, 0.75, contact_stiffness=1.2e5)
+    given = pr.damping_for_restitution("aprica", 0.376, DT, 0.75, contact_stiffness=1.2e5)
     assert given.simulations == given.evaluations                    # no stiffness fit before it
 
 
@@ -917,7 +925,7 @@ def test_dissipative_fit_whose_runs_all_fail_is_not_converged(monkeypatch):
         self.simulations += 1
         raise EngineError("tunnelled")
     monkeypatch.setattr(pf._Counter, "run", fail)
-    res = pf.calibrate_dissipative(_scene("neonate", 0.3), 0.75, max_evaluations=6)
+    res = pr.calibrate_dissipative(_scene("neonate", 0.3), 0.75, max_evaluations=6)
     assert res["converged"] is False and res["simulations"] >= 1
     assert "worst |err| inf % (tol 2.0 %), |restitution err| inf (tol 0.02)" in res["message"]
     assert "peak_accel_err_pct" not in res                     # no measured row to report

@@ -11,6 +11,9 @@ from tests.helpers import require
 require("pybullet")
 
 from hertz_head_drop.engines.pybullet import fit as pf  # noqa: E402
+from hertz_head_drop.engines.pybullet import restitution as pr  # noqa: E402
+from hertz_head_drop.engines.pybullet import scheduled as ps  # noqa: E402
+from hertz_head_drop.engines.pybullet import speed_law as psl  # noqa: E402
 from hertz_head_drop.engines.pybullet.export import export  # noqa: E402
 from hertz_head_drop.engines import get_engine  # noqa: E402
 from hertz_head_drop.engines.base import EngineError, TimestepTooCoarseError  # noqa: E402
@@ -100,7 +103,7 @@ def test_lsq_fit_is_close_to_8pct_at_user_timestep(lsq_neonate):
 def test_scheduled_mode_within_0p1pct(subject):
     """Claim ~0.05 % (engines/pybullet/drop.py); measured 0.002-0.046 %. 0.1 %: a predictor that
     loses its dt^2 term gives 0.15 % (test_claims_engines re-measures this independently)."""
-    cal = pf.scheduled(subject, (0.15, 0.30, 2.0), DT, "hertz")
+    cal = ps.scheduled(subject, (0.15, 0.30, 2.0), DT, "hertz")
     for r in cal.achieved:
         for k in ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct"):
             assert abs(r[k]) <= 0.1, f"{subject} h={r['height_m']} {k} = {r[k]:.3f} %"
@@ -169,7 +172,7 @@ def test_engine_reuses_one_client(engine):
 
 
 def test_speed_law_and_tradeoff():
-    law = pf.stiffness_law("neonate", (0.15, 0.30, 2.0), DT)
+    law = psl.stiffness_law("neonate", (0.15, 0.30, 2.0), DT)
     assert law["converged"] and 0.3 < law["p"] < 0.5, law["law"]
     assert law["max_law_deviation_pct"] < 2.0
     df = pf.tradeoff("neonate", 0.30, DT)
@@ -179,7 +182,7 @@ def test_speed_law_and_tradeoff():
 
 
 def test_restitution_damping():
-    cal = pf.damping_for_restitution("aprica", 0.376, DT, 0.75)
+    cal = pr.damping_for_restitution("aprica", 0.376, DT, 0.75)
     assert cal.converged and abs(cal.extra["achieved_restitution"] - 0.75) < 1e-3
     assert cal.params["contactDamping"] > 0
     assert cal.extra["damping_effect_pct"]["peak_accel_err_pct"] < 0

@@ -37,7 +37,7 @@ class PybulletBackend(EngineBackend):
         return PybulletEngine(**kwargs)
 
     def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact"):
-        from hertz_head_drop.engines.pybullet.fit import tuned, tuned_dissipative, tuned_scheduled
+        from hertz_head_drop.engines.pybullet.tune import tuned, tuned_dissipative, tuned_scheduled
         if restitution is not None and restitution != 1.0:  # Hunt-Crossley target (engines/hertz/dissipative.py)
             return tuned_dissipative(scenes, timestep_s, restitution, damping_formula,
                                      scheduled_mode=run == "pybullet_scheduled")

@@ -28,6 +28,7 @@ import pandas as pd
 
 from hertz_head_drop.engines.base import TargetsReport
 from hertz_head_drop.engines.pybullet import fit as pf
+from hertz_head_drop.engines.pybullet.scheduled import scheduled
 from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 
 CAL_HEIGHT_M = 0.30
@@ -68,7 +69,7 @@ def benchmark_rows(subjects: Sequence[str] = ("aprica", "neonate", "P12M", "P14M
                             cal.contact_stiffness, 0.0, 1e-5, CAL_HEIGHT_M)]
         for sched in ("hertz", "hertz_sqrt"):
             t0 = time.perf_counter()
-            cal = pf.scheduled(subj, SCHEDULE_HEIGHTS_M, timestep_s, sched)
+            cal = scheduled(subj, SCHEDULE_HEIGHTS_M, timestep_s, sched)
             rows += [dict(r, converged=cal.converged) for r in
                      _rows_from(subj, f"scheduled:{sched}", cal.extra["details"], cal.simulations,
                                 time.perf_counter() - t0, None, 0.0, timestep_s)]
