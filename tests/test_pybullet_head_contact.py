@@ -71,7 +71,7 @@ def test_the_law_comes_from_the_age_group_and_a_bad_mode_is_refused():
 
 
 def test_an_export_that_misses_its_target_names_the_schedule_that_holds():
-    from hertz_head_drop.engines.pybullet.export import _status_text
+    from hertz_head_drop.engines.pybullet.files import _status_text
     meta = {"meets_target": {"met": False, "worst_err_pct": 26.7, "tol_pct": 2.0},
             "achieved": [{"height_m": 0.3, "metric": "peak_accel_g", "err_pct": -26.7}]}
     text = _status_text(meta)

@@ -301,7 +301,7 @@ def test_pybullet_scheduled_helper_holds_on_an_articulated_head(name):
 def test_exported_pybullet_snippet_runs_as_shipped(tmp_path):
     """The snippet text written by the export, executed in a fresh interpreter: set up, drop
     the head with the mass-free scheduled stiffness, compare with the closed form."""
-    from hertz_head_drop.engines.pybullet.export import snippet_text, urdf_text
+    from hertz_head_drop.engines.pybullet.files import snippet_text, urdf_text
     from hertz_head_drop.engines.pybullet.drop import pybullet_version
     meta = {"subject": "P14M", "criterion": "curve_lsq", "mode": "single_height", "timestep_s": DT,
             "heights_m": [0.3], "engine_version": pybullet_version(), "mass_kg": HEAD_MASS_KG,

@@ -36,11 +36,11 @@ class PybulletBackend(EngineBackend):
         from hertz_head_drop.engines.pybullet.drop import PybulletEngine
         return PybulletEngine(**kwargs)
 
-    def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact"):
+    def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact", alpha_mode="per_speed"):
         from hertz_head_drop.engines.pybullet.tune import tuned, tuned_dissipative, tuned_scheduled
         if restitution is not None and restitution != 1.0:  # Hunt-Crossley target (engines/hertz/dissipative.py)
             return tuned_dissipative(scenes, timestep_s, restitution, damping_formula,
-                                     scheduled_mode=run == "pybullet_scheduled")
+                                     scheduled_mode=run == "pybullet_scheduled", alpha_mode=alpha_mode)
         return (tuned_scheduled if run == "pybullet_scheduled" else tuned)(scenes, timestep_s)
 
     def targets(self):

@@ -16,9 +16,12 @@ the user's timestep and writes, atomically (temp file in ``out_dir`` then ``os.r
 * ``<subject>_pybullet_snippet.py`` - a short set-up using ``p.changeDynamics`` (and an
   optional per-step Hertz stiffness schedule).
 
+The texts of the URDF and the snippet are in :mod:`.files`; the damped export (a restitution
+below 1) in :mod:`.export_damped`.
+
 Keyword options: ``surface`` ("aluminium"), ``contact_damping`` (fixed C, default 0),
 ``restitution`` (target coefficient of restitution: K and C are then fitted together to the
-Hunt–Crossley reference, alpha by ``damping_formula``, see :func:`_export_dissipative`),
+Hunt–Crossley reference, alpha by ``damping_formula``, see :mod:`.export_damped`),
 ``lateral_friction`` (0.5), ``max_evaluations`` (25), ``force`` (False: refuse to replace
 existing files), ``argv`` (the command line recorded in the provenance).
 
@@ -36,140 +39,20 @@ from typing import Any, Sequence
 
 from hertz_head_drop.engines.pybullet import fit as pf
 from hertz_head_drop.engines.pybullet.drop import PLANE_STIFFNESS, PybulletEngine, pybullet_version
+from hertz_head_drop.engines.pybullet.files import _status_text, snippet_text, urdf_text
+from hertz_head_drop.engines.pybullet.restitution import damping_for_restitution
+from hertz_head_drop.engines.pybullet.speed_law import stiffness_for_speed, stiffness_law
 from hertz_head_drop.scenes import registry
 from hertz_head_drop.io import provenance, provenance_line, write_text
-from hertz_head_drop.engines.export_text import (achieved_line, refuse_overwrite, target_verdict,
-                                                 xml_comment)
+from hertz_head_drop.engines.export_text import refuse_overwrite, target_verdict
 from hertz_head_drop.scenes.scene import DropScene
 
 _ERR = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct", "curve_rms_pct")
 # the MuJoCo multi-height tolerance, so that meets_target means the same for both engines
 TARGET_TOL_PCT = 2.0
-
-
-def urdf_text(name: str, mass_kg: float, radius_m: float, stiffness: float, damping: float,
-              lateral_friction: float, engine_version: str | None = None, status: str = "") -> str:
-    """URDF of a solid-sphere head with an explicit <contact> block (the comment names the
-    PyBullet version the contact was tuned with and ``status``: achieved errors, provenance)."""
-    tuned = f" with PyBullet {engine_version}" if engine_version else ""
-    tuned += f". {xml_comment(status)}" if status else ""
-    I = 0.4 * mass_kg * radius_m ** 2
-    r = repr(float(radius_m))
-    return f"""<?xml version="1.0"?>
-<!-- {name} head for PyBullet: solid sphere, one constant contactStiffness fitted to Hertz by least squares{tuned} (see the JSON). -->
-<robot name="{name}_head">
-  <link name="head">
-    <contact>
-      <lateral_friction value="{float(lateral_friction)!r}"/>
-      <stiffness value="{float(stiffness)!r}"/>
-      <damping value="{float(damping)!r}"/>
-    </contact>
-    <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="{float(mass_kg)!r}"/>
-      <inertia ixx="{I!r}" ixy="0" ixz="0" iyy="{I!r}" iyz="0" izz="{I!r}"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="{r}"/></geometry>
-    </visual>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="{r}"/></geometry>
-    </collision>
-  </link>
-</robot>
-"""
-
-
-def snippet_text(meta: dict[str, Any], urdf_name: str) -> str:
-    ep = meta["engine_parameters"]
-    return f'''"""PyBullet head-drop set-up for {meta["subject"]} calibrated to Hertz.
-
-Criterion {meta["criterion"]!r} ({meta["mode"]}), timestep {meta["timestep_s"]!r} s, heights {meta["heights_m"]} m,
-PyBullet {meta["engine_version"]}. Start the drop at touchdown (centre at z = R, vz = -v0) or above it.
-The calibration holds only at this timestep with numSubSteps 0 and contactSlop 0.
-{_status_text(meta)}
-{provenance_line(meta["provenance"])}
-"""
-import math
-import warnings
-from importlib.metadata import version
-
-import pybullet as p
-
-TUNED_WITH_PYBULLET = {meta["engine_version"]!r}
-if version("pybullet") != TUNED_WITH_PYBULLET:
-    warnings.warn(f"these contact parameters were tuned with PyBullet {{TUNED_WITH_PYBULLET}}, installed is "
-                  f"{{version('pybullet')}}: re-check them (python compare/drop.py --engine pybullet --params JSON) "
-                  "or re-export")
-
-TIMESTEP_S = {meta["timestep_s"]!r}
-MASS_KG = {meta["mass_kg"]!r}
-RADIUS_M = {meta["radius_m"]!r}
-HERTZ_K = {meta["contact_stiffness_N_per_m1.5"]!r}  # N/m^1.5
-CONTACT_STIFFNESS = {ep["contactStiffness"]!r}  # N/m
-CONTACT_DAMPING = {ep["contactDamping"]!r}  # N s/m
-LATERAL_FRICTION = {ep["lateralFriction"]!r}
-URDF = {urdf_name!r}
-# K = c v0^p fitted per impact speed ({meta["criterion"]}); None when calibrated at one height
-STIFFNESS_LAW = {None if meta.get("stiffness_law") is None else (meta["stiffness_law"]["c"], meta["stiffness_law"]["p"])!r}
-
-
-def contact_stiffness_for_speed(v0_mps):
-    """contactStiffness for a known impact speed (falls back to CONTACT_STIFFNESS)."""
-    if STIFFNESS_LAW is None:
-        return CONTACT_STIFFNESS
-    c, p_ = STIFFNESS_LAW
-    return c * v0_mps ** p_
-
-
-def setup(client=None, use_urdf=False):
-    cid = p.connect(p.DIRECT) if client is None else client
-    p.setGravity(0, 0, -9.81, physicsClientId=cid)
-    p.setPhysicsEngineParameter(fixedTimeStep=TIMESTEP_S, numSubSteps=0, contactSlop=0.0, physicsClientId=cid)
-    plane = p.createMultiBody(0, p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid), physicsClientId=cid)
-    # the plane's stiffness combines in series and its damping adds: make it rigid and undamped
-    p.changeDynamics(plane, -1, contactStiffness={PLANE_STIFFNESS!r}, contactDamping=0.0, lateralFriction=1.0,
-                     physicsClientId=cid)
-    if use_urdf:
-        head = p.loadURDF(URDF, [0, 0, RADIUS_M], flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
-    else:
-        shape = p.createCollisionShape(p.GEOM_SPHERE, radius=RADIUS_M, physicsClientId=cid)
-        head = p.createMultiBody(MASS_KG, shape, basePosition=[0, 0, RADIUS_M], physicsClientId=cid)
-    p.changeDynamics(head, -1, contactStiffness=CONTACT_STIFFNESS, contactDamping=CONTACT_DAMPING,
-                     lateralFriction=LATERAL_FRICTION, linearDamping=0.0, angularDamping=0.0,
-                     restitution=0.0, physicsClientId=cid)
-    return cid, plane, head
-
-
-def hertz_stiffness(x, u, a=0.0, dt=TIMESTEP_S, k=HERTZ_K, floor=1e-7):
-    """Optional scheduled stiffness (call changeDynamics with it before every step) for the
-    head's penetration x (m), its rate u = dx/dt (m/s) and its rate's change over the last
-    step a (m/s^2, measured: no head mass, so it holds for a head on a neck or torso):
-    the backward-Euler force K x_(n+1) then equals k x_n^1.5 (Hertz) at any height."""
-    xp = x + u * dt + a * dt * dt
-    if x <= floor or xp <= floor:
-        return k * math.sqrt(max(x, xp, floor))
-    return k * math.sqrt(x) * min(x / xp, 4.0)
-
-
-def penetration(body, link, plane, client):
-    """(x, u): the head link's penetration into the plane (m, > 0 in contact) and its rate (m/s)."""
-    pts = p.getClosestPoints(body, plane, 0.05, linkIndexA=link, physicsClientId=client)
-    if not pts:
-        return 0.0, 0.0
-    c = min(pts, key=lambda q: q[8])
-    if link == -1:
-        com = p.getBasePositionAndOrientation(body, physicsClientId=client)[0]
-        v, w = p.getBaseVelocity(body, physicsClientId=client)
-    else:
-        st = p.getLinkState(body, link, computeLinkVelocity=1, physicsClientId=client)
-        com, v, w = st[0], st[6], st[7]
-    r = [c[5][i] - com[i] for i in range(3)]
-    vz = v[2] + w[0] * r[1] - w[1] * r[0]     # z of v + w x r
-    return max(-c[8], 0.0), -vz
-'''
+_OPTIONS = {"surface": "aluminium", "contact_damping": 0.0, "restitution": None, "damping_formula": "exact",
+            "lateral_friction": 0.5, "max_evaluations": pf.MAX_EVALUATIONS, "force": False, "argv": None,
+            "alpha_mode": "per_speed"}
 
 
 def _engine_settings(K: float, C: float, lateral_friction: float, timestep_s: float, g: float) -> dict[str, Any]:
@@ -183,38 +66,65 @@ def _engine_settings(K: float, C: float, lateral_friction: float, timestep_s: fl
             "start": "touchdown: centre at z = R with vz = -v0 (v0 = sqrt(2 g h))"}
 
 
-def _status_text(meta: dict[str, Any]) -> str:
-    """What the exported files achieve against Hertz, constant K and speed law."""
-    t = meta["meets_target"]
-    out = (f"Constant contactStiffness (URDF): {'meets' if t['met'] else 'does NOT meet'} the target "
-           f"(worst |error| {t['worst_err_pct']:.2f} % vs Hertz, tolerance {t['tol_pct']:g} %); "
-           f"achieved {achieved_line(meta['achieved'])}.")
-    if meta.get("achieved_speed_law"):
-        ts = meta["meets_target_speed_law"]
-        out += (f" Speed law K = c v0^p (contact_stiffness_for_speed): {'meets' if ts['met'] else 'does NOT meet'} "
-                f"it (worst {ts['worst_err_pct']:.2f} %); achieved {achieved_line(meta['achieved_speed_law'])}.")
-    if not t["met"]:   # the option that holds: the per-step schedule, in the user's own loop
-        out += (" What holds in any model and fall: the per-step stiffness schedule, "
-                "hertz_head_drop.engines.pybullet.head_contact.PyBulletHeadContact(p, body, link, plane, "
-                "subject=...) with hc.step() in place of p.stepSimulation() (F = k x^1.5 per step, no mass in "
-                "the formula).")
-    return out
+def _options(kw: dict[str, Any]) -> dict[str, Any]:
+    """The export's keyword options with their defaults (:data:`_OPTIONS`); TypeError names unknown ones."""
+    unknown = sorted(set(kw) - set(_OPTIONS))
+    if unknown:
+        raise TypeError(f"export: unknown options {unknown}")
+    o = {**_OPTIONS, **kw}
+    o.update(contact_damping=float(o["contact_damping"]), lateral_friction=float(o["lateral_friction"]),
+             max_evaluations=int(o["max_evaluations"]), force=bool(o["force"]))
+    return o
+
+
+def _paths(out_dir: Path, s0: DropScene) -> tuple[str, Path, Path, Path]:
+    """(stem, URDF, JSON, snippet) of the export of ``s0``'s head and surface."""
+    stem = f"{s0.head.name}_pybullet" + ("" if s0.surface.name == "aluminium" else f"_{s0.surface.name}")
+    return stem, out_dir / f"{stem}_head.urdf", out_dir / f"{stem}.json", out_dir / f"{stem}_snippet.py"
+
+
+def _restitution_damping(subject, heights, timestep_s, K, o) -> tuple[float, dict | None]:
+    """contactDamping for restitution 1 asked explicitly (:func:`restitution.damping_for_restitution`
+    at the first height), or the given C."""
+    if o["restitution"] is None:
+        return o["contact_damping"], None
+    rc = damping_for_restitution(subject, heights[0], timestep_s, float(o["restitution"]),
+                                 contact_stiffness=K, surface=o["surface"])
+    return rc.params["contactDamping"], {"target": float(o["restitution"]), "achieved": rc.extra["achieved_restitution"],
+                                         "converged": rc.converged, "damping_effect_pct": rc.extra["damping_effect_pct"],
+                                         "simulations": rc.simulations}
+
+
+def _speed_law(subject, heights, scenes, timestep_s, criterion, C, surface):
+    """(law, achieved_law): K fitted per impact speed and K = c v0^p, for users who know v0, and
+    the law's errors at each height (what drop.py --params and the report's PyBullet row run);
+    (None, None) for one height."""
+    if len(set(heights)) <= 1:
+        return None, None
+    sl = stiffness_law(subject, sorted(set(heights)), timestep_s, criterion, C, surface=surface)
+    law = {k: sl[k] for k in ("c", "p", "law", "max_law_deviation_pct", "converged", "simulations")}
+    law["fits"] = [{k: f[k] for k in ("height_m", "v0_mps", "contactStiffness", "converged")} for f in sl["fits"]]
+    achieved_law = [{k: r[k] for k in ("height_m",) + _ERR}
+                    for s in scenes
+                    for r in pf.evaluate_params(s, [s.drop_height_m], timestep_s,
+                                                stiffness_for_speed(law, s.v0_mps), C, surface=surface)]
+    return law, achieved_law
+
+
+def _urdf_check(urdf_path: Path, scenes, lateral_friction: float) -> list[dict]:
+    """The errors re-simulated from the written URDF (its <contact> block supplies K, C, friction)."""
+    eng = PybulletEngine(urdf_path=urdf_path, lateral_friction=lateral_friction)
+    try:
+        return [{k: r[k] for k in ("height_m",) + _ERR} for r in (pf.errors_vs_hertz(eng.simulate(s), s) for s in scenes)]
+    finally:
+        eng.close()
 
 
 def export(subject: str | DropScene, timestep_s: float, heights_m: Sequence[float], out_dir: Path,
            criterion: str = "curve_lsq", **kw: Any) -> dict[str, Any]:
     """Calibrate and write URDF, JSON and snippet to ``out_dir``; returns the JSON dict
     (plus ``files``: the written paths)."""
-    surface = kw.pop("surface", "aluminium")
-    contact_damping = float(kw.pop("contact_damping", 0.0))
-    restitution = kw.pop("restitution", None)
-    damping_formula = kw.pop("damping_formula", "exact")
-    lateral_friction = float(kw.pop("lateral_friction", 0.5))
-    max_evaluations = int(kw.pop("max_evaluations", pf.MAX_EVALUATIONS))
-    force = bool(kw.pop("force", False))
-    argv = kw.pop("argv", None)
-    if kw:
-        raise TypeError(f"export: unknown options {sorted(kw)}")
+    o = _options(kw)
     heights = [float(h) for h in heights_m]
     if not heights:
         raise ValueError("export: heights_m is empty")
@@ -222,61 +132,48 @@ def export(subject: str | DropScene, timestep_s: float, heights_m: Sequence[floa
     out_dir.mkdir(parents=True, exist_ok=True)
     if not isinstance(subject, DropScene):
         subject = registry.canonical_subject(subject)
-    scenes = pf.scenes_for(subject, heights, timestep_s, surface)
+    scenes = pf.scenes_for(subject, heights, timestep_s, o["surface"])
     s0 = scenes[0]
-    name, surface = s0.head.name, s0.surface.name
-    stem = f"{name}_pybullet" + ("" if surface == "aluminium" else f"_{surface}")
-    urdf_path, json_path, snip_path = (out_dir / f"{stem}_head.urdf", out_dir / f"{stem}.json",
-                                       out_dir / f"{stem}_snippet.py")
-    refuse_overwrite({"json": json_path, "urdf": urdf_path, "snippet": snip_path}, force)
-    if restitution is not None and float(restitution) != 1.0:
-        return _export_dissipative(name, scenes, timestep_s, heights, out_dir, float(restitution), damping_formula,
-                                   lateral_friction, stem)
-    cal = pf.calibrate(subject, heights, timestep_s, criterion, contact_damping, lateral_friction,
-                       max_evaluations=max_evaluations, surface=surface)
-    K, C = cal.params["contactStiffness"], cal.params["contactDamping"]
-    restitution_info = None
-    if restitution is not None:
-        rc = pf.damping_for_restitution(subject, heights[0], timestep_s, float(restitution),
-                                        contact_stiffness=K, surface=surface)
-        C = rc.params["contactDamping"]
-        restitution_info = {"target": float(restitution), "achieved": rc.extra["achieved_restitution"],
-                            "converged": rc.converged, "damping_effect_pct": rc.extra["damping_effect_pct"],
-                            "simulations": rc.simulations}
+    stem, urdf_path, json_path, snip_path = _paths(out_dir, s0)
+    refuse_overwrite({"json": json_path, "urdf": urdf_path, "snippet": snip_path}, o["force"])
+    if o["restitution"] is not None and float(o["restitution"]) != 1.0:
+        from hertz_head_drop.engines.pybullet.export_damped import export_damped
+        return export_damped(s0.head.name, scenes, timestep_s, heights, out_dir, float(o["restitution"]),
+                             o["damping_formula"], o["lateral_friction"], stem, o["argv"], o["alpha_mode"])
+    cal = pf.calibrate(subject, heights, timestep_s, criterion, o["contact_damping"], o["lateral_friction"],
+                       max_evaluations=o["max_evaluations"], surface=s0.surface.name)
+    K = cal.params["contactStiffness"]
+    C, restitution_info = _restitution_damping(subject, heights, timestep_s, K, {**o, "surface": s0.surface.name})
     # errors of the exported parameters at every height
     achieved = [{k: r[k] for k in ("height_m",) + _ERR}
-                for r in pf.evaluate_params(subject, heights, timestep_s, K, C, surface=surface)]
-    law = None
-    if len(set(heights)) > 1:   # K fitted per impact speed and K = c v0^p, for users who know v0
-        sl = pf.stiffness_law(subject, sorted(set(heights)), timestep_s, criterion, C, surface=surface)
-        law = {k: sl[k] for k in ("c", "p", "law", "max_law_deviation_pct", "converged", "simulations")}
-        law["fits"] = [{k: f[k] for k in ("height_m", "v0_mps", "contactStiffness", "converged")} for f in sl["fits"]]
-    # the speed law at each height: what drop.py --params and the report's PyBullet row run
-    achieved_law = None
-    if law:
-        achieved_law = [{k: r[k] for k in ("height_m",) + _ERR}
-                        for s in scenes
-                        for r in pf.evaluate_params(s, [s.drop_height_m], timestep_s,
-                                                    pf.stiffness_for_speed(law, s.v0_mps), C, surface=surface)]
+                for r in pf.evaluate_params(subject, heights, timestep_s, K, C, surface=s0.surface.name)]
+    law, achieved_law = _speed_law(subject, heights, scenes, timestep_s, criterion, C, s0.surface.name)
     verdict = target_verdict(achieved, TARGET_TOL_PCT)
     verdict_law = target_verdict(achieved_law, TARGET_TOL_PCT) if achieved_law else None
-    prov = provenance(argv)
+    prov = provenance(o["argv"])
     status = _status_text({"achieved": achieved, "meets_target": verdict, "achieved_speed_law": achieved_law,
                            "meets_target_speed_law": verdict_law})
-    write_text(urdf_path, urdf_text(name, s0.mass_kg, s0.head.radius_m, K, C, lateral_friction, pybullet_version(),
-                                    status=f"{status} {provenance_line(prov, xml_comment=True)}"))
-    # re-simulate from the written URDF (its <contact> block supplies K, C, friction)
-    eng = PybulletEngine(urdf_path=urdf_path, lateral_friction=lateral_friction)
-    try:
-        urdf_check = [{k: r[k] for k in ("height_m",) + _ERR}
-                      for r in (pf.errors_vs_hertz(eng.simulate(s), s) for s in scenes)]
-    finally:
-        eng.close()
-    meta: dict[str, Any] = {
+    write_text(urdf_path, urdf_text(s0.head.name, s0.mass_kg, s0.head.radius_m, K, C, o["lateral_friction"],
+                                    pybullet_version(), status=f"{status} {provenance_line(prov, xml_comment=True)}"))
+    meta = _record(s0, scenes, timestep_s, heights, criterion, cal, K, C, o["lateral_friction"])
+    meta.update({"achieved": achieved, "urdf_check": _urdf_check(urdf_path, scenes, o["lateral_friction"]),
+                 # converged: the optimiser's own stop; meets_target: the law holds within TARGET_TOL_PCT of Hertz
+                 "converged": cal.converged, "meets_target": verdict, "achieved_speed_law": achieved_law,
+                 "meets_target_speed_law": verdict_law})
+    meta.update(_tail(s0, cal, restitution_info, law, prov, urdf_path, json_path, snip_path))
+    write_text(snip_path, snippet_text(meta, urdf_path.name))
+    write_text(json_path, json.dumps(meta, indent=2, default=float) + "\n")
+    return meta
+
+
+def _record(s0, scenes, timestep_s, heights, criterion, cal, K, C, lateral_friction) -> dict[str, Any]:
+    """The export record's first fields: the engine, the head and contact law, the timestep and
+    heights, the criterion and mode, the PyBullet settings and the reference."""
+    return {
         "engine": "pybullet",
         "engine_version": pybullet_version(),
-        "subject": name,
-        "surface": surface,
+        "subject": s0.head.name,
+        "surface": s0.surface.name,
         "mass_kg": s0.mass_kg,
         "radius_m": s0.head.radius_m,
         "contact_stiffness_N_per_m1.5": s0.stiffness_N_per_m1p5,
@@ -287,13 +184,12 @@ def export(subject: str | DropScene, timestep_s: float, heights_m: Sequence[floa
         "mode": cal.mode,
         **_engine_settings(K, C, lateral_friction, timestep_s, s0.gravity_mps2),
         "reference": "HertzEngine(contact_gravity=True): m x'' = m g - k x^1.5",
-        "achieved": achieved,
-        "urdf_check": urdf_check,
-        # converged: the optimiser's own stop; meets_target: the law holds within TARGET_TOL_PCT of Hertz
-        "converged": cal.converged,
-        "meets_target": verdict,
-        "achieved_speed_law": achieved_law,
-        "meets_target_speed_law": verdict_law,
+    }
+
+
+def _tail(s0, cal, restitution_info, law, prov, urdf_path, json_path, snip_path) -> dict[str, Any]:
+    """The export record's last fields: materials, cost, the restitution and speed law, provenance, files."""
+    return {
         "head": {"modulus_Pa": s0.head.modulus_Pa, "poisson": s0.head.poisson},
         "surface_material": {"modulus_Pa": s0.surface.modulus_Pa, "poisson": s0.surface.poisson},
         "simulations": cal.simulations + (restitution_info or {}).get("simulations", 0),
@@ -305,59 +201,3 @@ def export(subject: str | DropScene, timestep_s: float, heights_m: Sequence[floa
         "provenance": prov,
         "files": {"urdf": str(urdf_path), "json": str(json_path), "snippet": str(snip_path)},
     }
-    write_text(snip_path, snippet_text(meta, urdf_path.name))
-    write_text(json_path, json.dumps(meta, indent=2, default=float) + "\n")
-    return meta
-
-
-def _export_dissipative(name, scenes, timestep_s, heights, out_dir, restitution, damping_formula,
-                        lateral_friction, stem) -> dict[str, Any]:
-    """K and C fitted together per height to the Hunt–Crossley reference
-    (:func:`fit.dissipative_law`), the speed laws K = c v0^p and C = cC v0^pC, and a URDF
-    holding the law's K and C at the median height. ``achieved`` re-measures those constant
-    K, C at every height; ``restitution`` records alpha, the reference's and the achieved
-    restitution per height. A linear damper (C u) is not the law's alpha k x^1.5 u: the
-    achieved errors say how far that takes it."""
-    s0 = scenes[0]
-    law = pf.dissipative_law(s0, heights, timestep_s, restitution, damping_formula)
-    v_mid = float(sorted(s.v0_mps for s in scenes)[len(scenes) // 2])
-    K = pf.stiffness_for_speed(law["stiffness"], v_mid)
-    C = pf.stiffness_for_speed(law["damping"], v_mid)
-    eng = PybulletEngine(contact_stiffness=K, contact_damping=C, lateral_friction=lateral_friction)
-    try:
-        rows = [pf.errors_vs_dissipative(eng.simulate(s), s, restitution, damping_formula) for s in scenes]
-    finally:
-        eng.close()
-    urdf_path, json_path, snip_path = (out_dir / f"{stem}_head.urdf", out_dir / f"{stem}.json",
-                                       out_dir / f"{stem}_snippet.py")
-    write_text(urdf_path, urdf_text(name, s0.mass_kg, s0.head.radius_m, K, C, lateral_friction, pybullet_version()))
-    ok, worst, worst_e = pf._diss_ok(rows)
-    keys = ("height_m",) + _ERR + ("rebound_velocity_ratio", "reference_restitution", "restitution_err")
-    meta: dict[str, Any] = {
-        "engine": "pybullet", "engine_version": pybullet_version(), "subject": name, "surface": s0.surface.name,
-        "mass_kg": s0.mass_kg, "radius_m": s0.head.radius_m,
-        "contact_stiffness_N_per_m1.5": s0.stiffness_N_per_m1p5, "timestep_s": float(timestep_s),
-        "heights_m": heights, "impact_speeds_mps": [s.v0_mps for s in scenes],
-        "criterion": "least squares of peak, pulse, compression and restitution (K and C together)",
-        "mode": "dissipative",
-        **_engine_settings(K, C, lateral_friction, timestep_s, s0.gravity_mps2),
-        "reference": "Hunt-Crossley with gravity: m x'' = m g - k x^1.5 (1 + alpha xdot), engines.hertz.dissipative",
-        "achieved": [{k: r[k] for k in keys} for r in rows],
-        "converged": ok, "worst_err_pct": worst, "worst_restitution_err": worst_e,
-        "simulations": law["simulations"] + len(rows),
-        "message": (f"worst |err| {worst:.3f} % (tol {pf.TOL_DISSIPATIVE_PCT} %), worst |restitution err| "
-                    f"{worst_e:.4f} (tol {pf.RESTITUTION_TOL}); a linear spring-damper cannot follow "
-                    "k x^1.5 (1 + alpha xdot)"),
-        "restitution": {"target": restitution, "damping_formula": damping_formula,
-                        "damping_alpha_s_per_m": [r["damping_alpha_s_per_m"] for r in rows],
-                        "reference": [r["reference_restitution"] for r in rows],
-                        "achieved": [r["rebound_velocity_ratio"] for r in rows], "converged": ok},
-        "stiffness_law": {k: law["stiffness"][k] for k in ("c", "p", "law", "max_law_deviation_pct")},
-        "damping_law": {k: law["damping"][k] for k in ("c", "p", "law", "max_law_deviation_pct")},
-        "fits": [{k: f.get(k) for k in ("height_m", "v0_mps", "contactStiffness", "contactDamping", "converged")}
-                 for f in law["fits"]],
-        "files": {"urdf": str(urdf_path), "json": str(json_path), "snippet": str(snip_path)},
-    }
-    write_text(snip_path, snippet_text(meta, urdf_path.name))
-    write_text(json_path, json.dumps(meta, indent=2, default=float) + "\n")
-    return meta
