@@ -89,7 +89,7 @@ EXPECTED = {  # what: (error, message as docs/commands.md shows it; <tmp> is the
     'timestep too coarse for the impact (MuJoCo)':
         ('TimestepTooCoarseError', "mujoco: timestep 0.002 s gives only 8.4 steps over the analytic Hertz pulse width 16.796 ms of scene 'neonate_aluminium_30cm'; at least 20 are needed. Fix: use EngineSettings(timestep_s <= 0.00084) (e.g. 1e-4 s)."),
     'timestep too coarse for the impact (PyBullet default 1/240 s)':
-        ('TimestepTooCoarseError', "pybullet: timestep 0.00416667 s gives only 4.03 steps across the analytic Hertz pulse width 16.796 ms of scene 'neonate_aluminium_30cm'; at least 20 are needed. Fix: use timestep_s <= 0.00084 s (e.g. 1e-4 s), i.e. EngineSettings(timestep_s=...) / p.setPhysicsEngineParameter(fixedTimeStep=...)"),
+        ('TimestepTooCoarseError', "pybullet: timestep 0.00417 s gives only 4.0 steps over the analytic Hertz pulse width 16.796 ms of scene 'neonate_aluminium_30cm'; at least 20 are needed. Fix: use timestep_s <= 0.00084 s (e.g. 1e-4 s), i.e. EngineSettings(timestep_s=...) / p.setPhysicsEngineParameter(fixedTimeStep=...)"),
     'parameters not finite':
         ('EngineError', 'mujoco: solref must be 2 finite numbers and solimp 5, got (nan, 0.0), (0.226, 0.5, 0.062636020046828, 0.001, 6.17)'),
     'engine returns NaN (absurdly stiff contact)':

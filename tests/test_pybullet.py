@@ -153,7 +153,7 @@ def test_timestep_1_240_refused(engine):
     with pytest.raises(TimestepTooCoarseError) as ei:
         engine.simulate(_scene(dt=1 / 240))
     msg = str(ei.value)
-    assert "0.00416667" in msg and "ms" in msg and "timestep_s <=" in msg
+    assert "timestep 0.00417 s gives only 4.0 steps over" in msg and "ms" in msg and "timestep_s <= 0.00084 s" in msg
 
 
 def test_tiny_stiffness_tunnels(engine):

@@ -47,7 +47,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from hertz_head_drop.engines.base import MIN_STEPS_PER_PULSE, STEPS_AFTER_REBOUND, EngineError, TimestepTooCoarseError, Trajectory
+from hertz_head_drop.engines.base import MIN_STEPS_PER_PULSE, STEPS_AFTER_REBOUND, EngineError, Trajectory, require_steps
+from hertz_head_drop.engines.metrics import _crossing
 from hertz_head_drop.engines.hertz import pulse_and_compression
 from hertz_head_drop.engines.pybullet.quiet import import_pybullet, silenced
 from hertz_head_drop.scenes import DropScene
@@ -101,19 +102,14 @@ def sqrt_schedule(k: float, floor_m: float = SCHEDULE_FLOOR_M) -> Callable[[floa
 SCHEDULES = ("hertz", "hertz_sqrt")
 
 
-def check_timestep(scene: DropScene, min_steps: int = MIN_STEPS_PER_PULSE) -> float:
-    """Raise TimestepTooCoarseError unless dt resolves the analytic Hertz pulse.
-
-    Returns the analytic pulse width (gravity during contact), s."""
-    dt = float(scene.settings.timestep_s)
+def check_timestep(scene: DropScene) -> float:
+    """Raise TimestepTooCoarseError unless dt resolves the analytic Hertz pulse (the rule of
+    :func:`engines.base.require_steps`, its fix worded for PyBullet). Returns the analytic pulse
+    width (gravity during contact), s."""
     tau, _ = pulse_and_compression(scene.mass_kg, scene.stiffness_N_per_m1p5, scene.v0_mps, scene.gravity_mps2)
-    n = tau / dt
-    if n < min_steps:
-        raise TimestepTooCoarseError(
-            f"pybullet: timestep {dt:.6g} s gives only {n:.2f} steps across the analytic Hertz pulse "
-            f"width {tau * 1e3:.3f} ms of scene {scene.name!r}; at least {min_steps} are needed. "
-            f"Fix: use timestep_s <= {tau / min_steps:.3g} s (e.g. 1e-4 s), i.e. "
-            f"EngineSettings(timestep_s=...) / p.setPhysicsEngineParameter(fixedTimeStep=...)")
+    require_steps(tau, float(scene.settings.timestep_s), "pybullet", f"of scene {scene.name!r}",
+                  fix=f"Fix: use timestep_s <= {tau / MIN_STEPS_PER_PULSE:.3g} s (e.g. 1e-4 s), i.e. "
+                      "EngineSettings(timestep_s=...) / p.setPhysicsEngineParameter(fixedTimeStep=...)")
     return tau
 
 
@@ -135,8 +131,7 @@ class PybulletEngine:
     def __init__(self, contact_stiffness: float | None = None, contact_damping: float = 0.0,
                  schedule: str | Callable[[float, float, float], float] | None = None,
                  restitution: float = 0.0, lateral_friction: float = 0.5, contact_slop: float = 0.0,
-                 urdf_path: str | Path | None = None, stop_after_rebound: bool = True,
-                 min_steps_per_pulse: int = MIN_STEPS_PER_PULSE, **kw: Any):
+                 urdf_path: str | Path | None = None, stop_after_rebound: bool = True, **kw: Any):
         if kw:
             raise TypeError(f"PybulletEngine: unknown options {sorted(kw)}")
         if schedule is not None and not (schedule in SCHEDULES or callable(schedule)):
@@ -150,7 +145,6 @@ class PybulletEngine:
         self.contact_slop = float(contact_slop)
         self.urdf_path = None if urdf_path is None else str(urdf_path)
         self.stop_after_rebound = bool(stop_after_rebound)
-        self.min_steps_per_pulse = int(min_steps_per_pulse)
         self._p = None
         self._cid: int | None = None
         self.n_drops = 0
@@ -224,46 +218,36 @@ class PybulletEngine:
         return head
 
     # --- simulation --------------------------------------------------------------------------
-    def simulate(self, scene: DropScene) -> Trajectory:
-        tau = check_timestep(scene, self.min_steps_per_pulse)
-        cid = self.client_id
-        p = self._p
-        dt = float(scene.settings.timestep_s)
-        m, R, g, v0 = scene.mass_kg, scene.head.radius_m, scene.gravity_mps2, scene.v0_mps
-        k = scene.stiffness_N_per_m1p5
+    def _schedule(self, scene: DropScene) -> tuple[Callable | None, float, float, str]:
+        """(schedule or None, K before the first step, C, mode "scheduled"/"urdf"/"linear"); the
+        linear mode's K and C checked."""
         K, C = self._params(scene)
-        sched = None
         if self.schedule is not None:
             if self.schedule == "hertz":
-                sched = hertz_schedule(k, m, g)
+                sched = hertz_schedule(scene.stiffness_N_per_m1p5, scene.mass_kg, scene.gravity_mps2)
             elif self.schedule == "hertz_sqrt":
-                sched = sqrt_schedule(k)
+                sched = sqrt_schedule(scene.stiffness_N_per_m1p5)
             else:
                 sched = self.schedule
-            K0 = float(sched(0.0, v0, dt))
-            mode = "scheduled"
-        elif self.urdf_path is not None:
-            K0, mode = float("nan"), "urdf"
-        else:
-            if K is None:
-                raise EngineError("pybullet: no contactStiffness; pass contact_stiffness=..., "
-                                  "settings.options['contactStiffness'] or schedule='hertz'")
-            if not (K > 0 and math.isfinite(K)) or C < 0 or not math.isfinite(C):
-                raise EngineError(f"pybullet: contactStiffness={K!r} must be finite > 0 and "
-                                  f"contactDamping={C!r} finite >= 0")
-            K0, mode = K, "linear"
-        head = self._build(scene, K0 if mode != "urdf" else 1.0, C)
-        if mode == "urdf":
-            dyn = p.getDynamicsInfo(head, -1, physicsClientId=cid)
-            K0, C = float(dyn[9]), float(dyn[8])  # contactStiffness, contactDamping
-        dyn = p.getDynamicsInfo(head, -1, physicsClientId=cid)
-        mass_used, inertia = float(dyn[0]), tuple(float(v) for v in dyn[2])
-        duration = scene.settings.duration_s or 3.0 * tau
-        n_max = int(math.ceil(duration / dt))
-        z = np.empty(n_max + 1)
-        vz = np.empty(n_max + 1)
-        Ks = np.empty(n_max + 1)
-        z[0], vz[0], Ks[0] = R, -v0, K0
+            return sched, float(sched(0.0, scene.v0_mps, float(scene.settings.timestep_s))), C, "scheduled"
+        if self.urdf_path is not None:
+            return None, float("nan"), C, "urdf"
+        if K is None:
+            raise EngineError("pybullet: no contactStiffness; pass contact_stiffness=..., "
+                              "settings.options['contactStiffness'] or schedule='hertz'")
+        if not (K > 0 and math.isfinite(K)) or C < 0 or not math.isfinite(C):
+            raise EngineError(f"pybullet: contactStiffness={K!r} must be finite > 0 and "
+                              f"contactDamping={C!r} finite >= 0")
+        return None, K, C, "linear"
+
+    def _rollout(self, scene: DropScene, head: int, sched, K0: float, C: float, n_max: int):
+        """Step the drop: (z, vz, K, left_at), z and vz the base's state after n steps, K the
+        contactStiffness in force, ``left_at`` the step the head left the plane (None: no
+        rebound); stopped STEPS_AFTER_REBOUND steps after it left."""
+        p, cid, dt = self._p, self.client_id, float(scene.settings.timestep_s)
+        R = scene.head.radius_m
+        z, vz, Ks = np.empty(n_max + 1), np.empty(n_max + 1), np.empty(n_max + 1)
+        z[0], vz[0], Ks[0] = R, -scene.v0_mps, K0
         n_used, left_at = n_max, None
         step, getpos, getvel, chdyn = (p.stepSimulation, p.getBasePositionAndOrientation,
                                        p.getBaseVelocity, p.changeDynamics)
@@ -278,55 +262,82 @@ class PybulletEngine:
             z[n + 1] = getpos(head, physicsClientId=cid)[0][2]
             vz[n + 1] = getvel(head, physicsClientId=cid)[0][2]
             Ks[n + 1] = Ks[n]
-            if not (math.isfinite(z[n + 1]) and math.isfinite(vz[n + 1])):
-                raise EngineError(f"pybullet: non-finite state at step {n + 1} (t = {(n + 1) * dt:.4g} s) "
-                                  f"in scene {scene.name!r}; reduce the timestep or the stiffness")
-            pen = R - z[n + 1]
-            if pen > R or z[n + 1] < 0:
-                raise EngineError(
-                    f"pybullet: the head tunnelled into the plane in scene {scene.name!r} (penetration "
-                    f"{pen * 1e3:.2f} mm > radius {R * 1e3:.1f} mm at t = {(n + 1) * dt * 1e3:.2f} ms); "
-                    f"contactStiffness {Ks[n + 1]:.4g} N/m is far too small for this impact")
-            if left_at is None and pen < 0 and n > 0 and vz[n + 1] > 0:
+            _check_state(scene, n + 1, z[n + 1], vz[n + 1], Ks[n + 1], dt)
+            if left_at is None and R - z[n + 1] < 0 and n > 0 and vz[n + 1] > 0:
                 left_at = n + 1
             if left_at is not None and self.stop_after_rebound and n + 1 >= left_at + STEPS_AFTER_REBOUND:
                 n_used = n + 1
                 break
-        z, vz, Ks = z[:n_used + 1], vz[:n_used + 1], Ks[:n_used + 1]
+        return z[:n_used + 1], vz[:n_used + 1], Ks[:n_used + 1], left_at
+
+    def simulate(self, scene: DropScene) -> Trajectory:
+        tau = check_timestep(scene)
+        cid, p = self.client_id, self._p
+        dt = float(scene.settings.timestep_s)
+        sched, K0, C, mode = self._schedule(scene)
+        head = self._build(scene, K0 if mode != "urdf" else 1.0, C)
+        if mode == "urdf":
+            dyn = p.getDynamicsInfo(head, -1, physicsClientId=cid)
+            K0, C = float(dyn[9]), float(dyn[8])  # contactStiffness, contactDamping
+        dyn = p.getDynamicsInfo(head, -1, physicsClientId=cid)
+        duration = scene.settings.duration_s or 3.0 * tau
+        z, vz, Ks, left_at = self._rollout(scene, head, sched, K0, C, int(math.ceil(duration / dt)))
         if left_at is None:
             raise EngineError(
                 f"pybullet: no rebound within {duration * 1e3:.2f} ms in scene {scene.name!r} "
-                f"(max penetration {(R - z.min()) * 1e3:.3f} mm); simulate longer "
+                f"(max penetration {(scene.head.radius_m - z.min()) * 1e3:.3f} mm); simulate longer "
                 "(EngineSettings.duration_s) or check contactStiffness/contactDamping")
         self.n_drops += 1
-        t = np.arange(n_used + 1) * dt
-        x = R - z
-        v = -vz
-        a_net = np.zeros_like(t)
-        a_net[1:] = np.diff(vz) / dt          # upward acceleration of step n-1 -> n
-        a = a_net + g
-        a[0] = 0.0
-        a[x <= 0] = np.where(np.abs(a[x <= 0]) < 1e-6 * g, 0.0, a[x <= 0])
-        if np.any(a < -1e-6 * g):
-            raise EngineError(f"pybullet: negative contact force {a.min() * m:.4g} N in scene {scene.name!r}")
-        a = np.clip(a, 0.0, None)
-        # first contact (interpolated crossing of x = 0), t = 0 there
-        inside = x > 0
-        i1 = int(np.argmax(inside))
-        t_c = 0.0 if i1 == 0 else float(t[i1 - 1] + dt * (0 - x[i1 - 1]) / (x[i1] - x[i1 - 1]))
         info = {
             "pybullet_version": pybullet_version(), "client_id": cid, "mode": mode,
             "contactStiffness": K0 if mode != "scheduled" else None,
             "contactDamping": C, "contactSlop": self.contact_slop, "lateralFriction": self.lateral_friction, "restitution": self.restitution,
             "schedule": None if sched is None else getattr(sched, "__name__", repr(sched)),
             "timestep_s": dt, "numSubSteps": 0, "linearDamping": 0.0, "angularDamping": 0.0,
-            "plane_contactStiffness": PLANE_STIFFNESS, "mass_kg": mass_used, "local_inertia": inertia,
-            "start": "touchdown: centre at z = R, vz = -v0", "v0_mps": v0,
-            "n_steps": n_used, "hertz_pulse_width_s": tau, "steps_per_pulse": tau / dt,
+            "plane_contactStiffness": PLANE_STIFFNESS, "mass_kg": float(dyn[0]),
+            "local_inertia": tuple(float(v) for v in dyn[2]),
+            "start": "touchdown: centre at z = R, vz = -v0", "v0_mps": scene.v0_mps,
+            "n_steps": len(z) - 1, "hertz_pulse_width_s": tau, "steps_per_pulse": tau / dt,
             "acceleration": "a = dvz/dt + g from base velocity per step (contact force only)",
             "urdf_path": self.urdf_path,
         }
         if sched is not None:
             info["contactStiffness_history"] = Ks
-        return Trajectory(t_s=t - t_c, x_m=x, v_mps=v, a_mps2=a, force_N=a * m, mass_kg=m,
-                          engine=self.name, scene=scene.name, contact_gravity=True, info=info)
+        return trajectory(scene, z, vz, info, self.name)
+
+
+def _check_state(scene: DropScene, n: int, z: float, vz: float, K: float, dt: float) -> None:
+    """EngineError for a non-finite state or a head tunnelled through the plane after step n."""
+    if not (math.isfinite(z) and math.isfinite(vz)):
+        raise EngineError(f"pybullet: non-finite state at step {n} (t = {n * dt:.4g} s) "
+                          f"in scene {scene.name!r}; reduce the timestep or the stiffness")
+    R = scene.head.radius_m
+    pen = R - z
+    if pen > R or z < 0:
+        raise EngineError(
+            f"pybullet: the head tunnelled into the plane in scene {scene.name!r} (penetration "
+            f"{pen * 1e3:.2f} mm > radius {R * 1e3:.1f} mm at t = {n * dt * 1e3:.2f} ms); "
+            f"contactStiffness {K:.4g} N/m is far too small for this impact")
+
+
+def trajectory(scene: DropScene, z: np.ndarray, vz: np.ndarray, info: dict, engine: str = "pybullet") -> Trajectory:
+    """The drop's Trajectory from the stepped states: x = R - z, v = -vz, the contact
+    acceleration a = dvz/dt + g from the base velocity per step (the force of step n-1 -> n on
+    sample n; zero out of contact, round-off removed), t = 0 at the interpolated first crossing
+    of x = 0 (:func:`engines.metrics._crossing`)."""
+    dt, m, g = float(scene.settings.timestep_s), scene.mass_kg, scene.gravity_mps2
+    t = np.arange(len(z)) * dt
+    x = scene.head.radius_m - z
+    v = -vz
+    a_net = np.zeros_like(t)
+    a_net[1:] = np.diff(vz) / dt          # upward acceleration of step n-1 -> n
+    a = a_net + g
+    a[0] = 0.0
+    a[x <= 0] = np.where(np.abs(a[x <= 0]) < 1e-6 * g, 0.0, a[x <= 0])
+    if np.any(a < -1e-6 * g):
+        raise EngineError(f"pybullet: negative contact force {a.min() * m:.4g} N in scene {scene.name!r}")
+    a = np.clip(a, 0.0, None)
+    i1 = int(np.argmax(x > 0))            # first contact, t = 0 there
+    t_c = 0.0 if i1 == 0 else _crossing(t, x, i1 - 1, i1)
+    return Trajectory(t_s=t - t_c, x_m=x, v_mps=v, a_mps2=a, force_N=a * m, mass_kg=m,
+                      engine=engine, scene=scene.name, contact_gravity=True, info=info)

@@ -18,6 +18,7 @@ import numpy as np
 from hertz_head_drop.engines.head_geometry import Shape, mat_to_quat, quat_to_mat, tilt_deg
 from hertz_head_drop.engines.user_model import CheckError, IsolatedHead, _list, _one_line
 from hertz_head_drop.engines.base import STEPS_AFTER_REBOUND, EngineError, Trajectory
+from hertz_head_drop.engines.metrics import _crossing
 
 # ---------------------------------------------------------------------------------------
 # PyBullet
@@ -69,6 +70,30 @@ def _pb_load(cl: _Client, path: Path, package_roots=None) -> list[int]:
                              "(check that it is valid URDF and its meshes exist)") from None
 
 
+def _shapes(shapes_raw, body: str) -> tuple[list[Shape], list[dict]]:
+    """The link's collision shapes (``getCollisionShapeData`` rows) as :class:`Shape` in the
+    body frame, and as records to rebuild them; CheckError for a mesh or an unsupported type."""
+    shapes: list[Shape] = []
+    recs = []
+    for k, s in enumerate(shapes_raw):
+        gtype, dims, lpos, lorn = s[2], s[3], s[5], s[6]
+        if gtype not in _PB_KIND or gtype == 5:
+            raise CheckError(f"check_model: link {body!r} has a collision shape of PyBullet type {gtype} "
+                             f"({'mesh' if gtype == 5 else 'unsupported'}); PyBullet heads must be sphere, box, "
+                             "capsule or cylinder here (use --engine mujoco for meshes)")
+        kind = _PB_KIND[gtype]
+        rot = quat_to_mat([lorn[3], lorn[0], lorn[1], lorn[2]])
+        kw: dict[str, Any] = {}
+        if kind == "sphere":
+            kw["radius_m"] = dims[0]
+        elif kind in ("capsule", "cylinder"):
+            kw.update(radius_m=dims[1], half_length_m=dims[0] / 2)
+        elif kind == "box":
+            kw["half_extents_m"] = tuple(d / 2 for d in dims)
+        shapes.append(Shape(kind=kind, pos_m=np.asarray(lpos, float), rot=rot, name=f"{body}[{k}]", **kw))
+        recs.append({"type": kind, "dims": list(dims), "pos": list(lpos), "orn_xyzw": list(lorn)})
+    return shapes, recs
+
 def isolate_pybullet(path, body: str | None = None, geom: str | None = None, mass_kg: float | None = None,
                      package_roots=None) -> IsolatedHead:
     from hertz_head_drop.engines.user_model import check_model_file
@@ -90,25 +115,7 @@ def isolate_pybullet(path, body: str | None = None, geom: str | None = None, mas
             pos, orn = p.getBasePositionAndOrientation(b, physicsClientId=cid)
         else:
             pos, orn = p.getLinkState(b, li, physicsClientId=cid)[:2]   # COM frame in world
-    shapes: list[Shape] = []
-    recs = []
-    for k, s in enumerate(shapes_raw):
-        gtype, dims, lpos, lorn = s[2], s[3], s[5], s[6]
-        if gtype not in _PB_KIND or gtype == 5:
-            raise CheckError(f"check_model: link {body!r} has a collision shape of PyBullet type {gtype} "
-                             f"({'mesh' if gtype == 5 else 'unsupported'}); PyBullet heads must be sphere, box, "
-                             "capsule or cylinder here (use --engine mujoco for meshes)")
-        kind = _PB_KIND[gtype]
-        rot = quat_to_mat([lorn[3], lorn[0], lorn[1], lorn[2]])
-        kw: dict[str, Any] = {}
-        if kind == "sphere":
-            kw["radius_m"] = dims[0]
-        elif kind in ("capsule", "cylinder"):
-            kw.update(radius_m=dims[1], half_length_m=dims[0] / 2)
-        elif kind == "box":
-            kw["half_extents_m"] = tuple(d / 2 for d in dims)
-        shapes.append(Shape(kind=kind, pos_m=np.asarray(lpos, float), rot=rot, name=f"{body}[{k}]", **kw))
-        recs.append({"type": kind, "dims": list(dims), "pos": list(lpos), "orn_xyzw": list(lorn)})
+    shapes, recs = _shapes(shapes_raw, body)
     if not shapes:
         raise CheckError(f"check_model: link {body!r} in {path.name} has no collision geometry; name the link "
                          "that has a <collision> element")
@@ -134,64 +141,83 @@ def isolate_pybullet(path, body: str | None = None, geom: str | None = None, mas
                         body_name=body, body_mass_kg=float(dyn[0]))
 
 
+def _build_head(cl: _Client, head: IsolatedHead, contact: dict, timestep_s: float, g: float,
+                z_touch: float, v0: float) -> tuple[int, list[float]]:
+    """The scene in client ``cl``: rigid plane, the head's shapes as one multibody with its mass,
+    inertia and contact, at touchdown (lowest point on the plane) moving down at v0; returns the
+    body and its start orientation (xyzw)."""
+    from hertz_head_drop.engines.pybullet.drop import PLANE_STIFFNESS
+    p, cid = cl.p, cl.cid
+    p.setGravity(0, 0, -g, physicsClientId=cid)
+    p.setPhysicsEngineParameter(fixedTimeStep=float(timestep_s), numSubSteps=0, contactSlop=0.0, physicsClientId=cid)
+    plane = p.createMultiBody(0, p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid), physicsClientId=cid)
+    p.changeDynamics(plane, -1, contactStiffness=PLANE_STIFFNESS, contactDamping=0.0, lateralFriction=1.0,
+                     restitution=0.0, physicsClientId=cid)
+    types, kw = [], {"radii": [], "lengths": [], "halfExtents": [], "collisionFramePositions": [],
+                     "collisionFrameOrientations": []}
+    for r in head.records:
+        t = {"sphere": p.GEOM_SPHERE, "box": p.GEOM_BOX, "capsule": p.GEOM_CAPSULE, "cylinder": p.GEOM_CYLINDER}[r["type"]]
+        types.append(t)
+        d = r["dims"]
+        kw["radii"].append(d[0] if r["type"] == "sphere" else (d[1] if r["type"] in ("capsule", "cylinder") else 0.0))
+        kw["lengths"].append(d[0] if r["type"] in ("capsule", "cylinder") else 0.0)
+        kw["halfExtents"].append([v / 2 for v in d] if r["type"] == "box" else [0, 0, 0])
+        kw["collisionFramePositions"].append(r["pos"])
+        kw["collisionFrameOrientations"].append(r["orn_xyzw"])
+    shape = p.createCollisionShapeArray(types, physicsClientId=cid, **kw)
+    q = mat_to_quat(head.drop_rot)
+    orn = [q[1], q[2], q[3], q[0]]
+    hb = p.createMultiBody(baseMass=head.mass_kg, baseCollisionShapeIndex=shape, basePosition=[0, 0, z_touch],
+                           baseOrientation=orn, physicsClientId=cid)
+    dyn_kw = {"localInertiaDiagonal": np.maximum(head.inertia_diag, 1e-12).tolist(), "linearDamping": 0.0,
+              "angularDamping": 0.0, "lateralFriction": contact["lateralFriction"],
+              "restitution": max(contact.get("restitution", 0.0), 0.0)}
+    if contact["contactStiffness"] > 0:
+        dyn_kw.update(contactStiffness=contact["contactStiffness"], contactDamping=max(contact["contactDamping"], 0.0))
+    p.changeDynamics(hb, -1, physicsClientId=cid, **dyn_kw)
+    p.resetBasePositionAndOrientation(hb, [0, 0, z_touch], orn, physicsClientId=cid)
+    p.resetBaseVelocity(hb, [0, 0, -v0], [0, 0, 0], physicsClientId=cid)
+    return hb, orn
+
+
+def _rollout_head(cl: _Client, hb: int, orn, n_max: int, z_touch: float, v0: float, what: str):
+    """Step the head: (z, vz, tilt in degrees, left_at) per step, stopped STEPS_AFTER_REBOUND steps
+    after it left the plane (``left_at`` None: no rebound)."""
+    p, cid = cl.p, cl.cid
+    z, vz, tilt = np.empty(n_max + 1), np.empty(n_max + 1), np.zeros(n_max + 1)
+    z[0], vz[0] = z_touch, -v0
+    n_used, left_at = n_max, None
+    for n in range(n_max):
+        p.stepSimulation(physicsClientId=cid)
+        pos, o = p.getBasePositionAndOrientation(hb, physicsClientId=cid)
+        z[n + 1] = pos[2]
+        vz[n + 1] = p.getBaseVelocity(hb, physicsClientId=cid)[0][2]
+        tilt[n + 1] = tilt_deg([o[3], o[0], o[1], o[2]], [orn[3], orn[0], orn[1], orn[2]])
+        if not (math.isfinite(z[n + 1]) and math.isfinite(vz[n + 1])):
+            raise EngineError(f"pybullet: non-finite state dropping {what}")
+        if left_at is None and n > 0 and z_touch - z[n + 1] < 0 and vz[n + 1] > 0:
+            left_at = n + 1
+        if left_at is not None and n + 1 >= left_at + STEPS_AFTER_REBOUND:
+            n_used = n + 1
+            break
+    return z[:n_used + 1], vz[:n_used + 1], tilt[:n_used + 1], left_at
+
+
 def simulate_pybullet(head: IsolatedHead, height_m: float, timestep_s: float, gravity_mps2: float,
                       duration_s: float, contact_override: dict | None = None, scene_name: str = "") -> Trajectory:
-    from hertz_head_drop.engines.pybullet.drop import PLANE_STIFFNESS, pybullet_version
+    """The isolated head dropped from ``height_m`` (starting at touchdown at v0 = sqrt(2 g h)) with its
+    own contact (or ``contact_override``'s values): contact acceleration a = dvz/dt + g from the base
+    velocity per step, t = 0 at the interpolated first crossing of x = 0."""
+    from hertz_head_drop.engines.pybullet.drop import pybullet_version
     contact = dict(head.contact, **(contact_override or {}))
     g = gravity_mps2
     v0 = math.sqrt(2 * g * height_m)
     z_touch = -head.geometry()["z_lowest_m"]
     with _Client() as cl:
-        p, cid = cl.p, cl.cid
-        p.setGravity(0, 0, -g, physicsClientId=cid)
-        p.setPhysicsEngineParameter(fixedTimeStep=float(timestep_s), numSubSteps=0, contactSlop=0.0, physicsClientId=cid)
-        plane = p.createMultiBody(0, p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid), physicsClientId=cid)
-        p.changeDynamics(plane, -1, contactStiffness=PLANE_STIFFNESS, contactDamping=0.0, lateralFriction=1.0,
-                         restitution=0.0, physicsClientId=cid)
-        types, kw = [], {"radii": [], "lengths": [], "halfExtents": [], "collisionFramePositions": [],
-                         "collisionFrameOrientations": []}
-        for r in head.records:
-            t = {"sphere": p.GEOM_SPHERE, "box": p.GEOM_BOX, "capsule": p.GEOM_CAPSULE, "cylinder": p.GEOM_CYLINDER}[r["type"]]
-            types.append(t)
-            d = r["dims"]
-            kw["radii"].append(d[0] if r["type"] == "sphere" else (d[1] if r["type"] in ("capsule", "cylinder") else 0.0))
-            kw["lengths"].append(d[0] if r["type"] in ("capsule", "cylinder") else 0.0)
-            kw["halfExtents"].append([v / 2 for v in d] if r["type"] == "box" else [0, 0, 0])
-            kw["collisionFramePositions"].append(r["pos"])
-            kw["collisionFrameOrientations"].append(r["orn_xyzw"])
-        shape = p.createCollisionShapeArray(types, physicsClientId=cid, **kw)
-        R = head.drop_rot
-        q = mat_to_quat(R)
-        orn = [q[1], q[2], q[3], q[0]]
-        hb = p.createMultiBody(baseMass=head.mass_kg, baseCollisionShapeIndex=shape, basePosition=[0, 0, z_touch],
-                               baseOrientation=orn, physicsClientId=cid)
-        dyn_kw = {"localInertiaDiagonal": np.maximum(head.inertia_diag, 1e-12).tolist(), "linearDamping": 0.0,
-                  "angularDamping": 0.0, "lateralFriction": contact["lateralFriction"],
-                  "restitution": max(contact.get("restitution", 0.0), 0.0)}
-        if contact["contactStiffness"] > 0:
-            dyn_kw.update(contactStiffness=contact["contactStiffness"], contactDamping=max(contact["contactDamping"], 0.0))
-        p.changeDynamics(hb, -1, physicsClientId=cid, **dyn_kw)
-        p.resetBasePositionAndOrientation(hb, [0, 0, z_touch], orn, physicsClientId=cid)
-        p.resetBaseVelocity(hb, [0, 0, -v0], [0, 0, 0], physicsClientId=cid)
-        n_max = int(math.ceil(duration_s / timestep_s))
-        z, vz, tilt = np.empty(n_max + 1), np.empty(n_max + 1), np.zeros(n_max + 1)
-        z[0], vz[0] = z_touch, -v0
-        n_used, left_at = n_max, None
-        for n in range(n_max):
-            p.stepSimulation(physicsClientId=cid)
-            pos, o = p.getBasePositionAndOrientation(hb, physicsClientId=cid)
-            z[n + 1] = pos[2]
-            vz[n + 1] = p.getBaseVelocity(hb, physicsClientId=cid)[0][2]
-            tilt[n + 1] = tilt_deg([o[3], o[0], o[1], o[2]], [orn[3], orn[0], orn[1], orn[2]])
-            if not (math.isfinite(z[n + 1]) and math.isfinite(vz[n + 1])):
-                raise EngineError(f"pybullet: non-finite state dropping {head.name!r} from {height_m} m")
-            if left_at is None and n > 0 and z_touch - z[n + 1] < 0 and vz[n + 1] > 0:
-                left_at = n + 1
-            if left_at is not None and n + 1 >= left_at + STEPS_AFTER_REBOUND:
-                n_used = n + 1
-                break
+        hb, orn = _build_head(cl, head, contact, timestep_s, g, z_touch, v0)
+        z, vz, tilt, left_at = _rollout_head(cl, hb, orn, int(math.ceil(duration_s / timestep_s)), z_touch, v0,
+                                             f"{head.name!r} from {height_m} m")
         version = pybullet_version()
-    z, vz, tilt = z[:n_used + 1], vz[:n_used + 1], tilt[:n_used + 1]
     t = np.arange(len(z)) * timestep_s
     x = z_touch - z
     a = np.zeros_like(t)
@@ -200,7 +226,7 @@ def simulate_pybullet(head: IsolatedHead, height_m: float, timestep_s: float, gr
     a = np.clip(a, 0.0, None)
     inside = x > 0
     i1 = int(np.argmax(inside)) if inside.any() else 0
-    t_c = 0.0 if i1 == 0 else float(t[i1 - 1] + timestep_s * (0 - x[i1 - 1]) / (x[i1] - x[i1 - 1]))
+    t_c = 0.0 if i1 == 0 else _crossing(t, x, i1 - 1, i1)
     info = {"engine": "pybullet", "pybullet_version": version, "timestep_s": timestep_s, "v0_mps": v0,
             "z_touch_m": z_touch, "max_tilt_deg": float(tilt.max()), "tilt_deg": tilt.copy(), "rebounded": left_at is not None,
             "head_contact": contact, "start": "touchdown: lowest point on the plane, vz = -v0",
