@@ -36,9 +36,9 @@ class OpensimBackend(EngineBackend):
         from hertz_head_drop.engines.opensim.drop import OpensimEngine
         return OpensimEngine(**kwargs)
 
-    def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact"):
+    def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact", alpha_mode="per_speed"):
         from hertz_head_drop.engines.opensim.fit import tuned
-        return tuned(scenes, timestep_s, restitution, damping_formula)
+        return tuned(scenes, timestep_s, restitution, damping_formula, alpha_mode)
 
     def export(self, subject, timestep_s, heights_m, out_dir, max_evaluations=None, **kw):
         """``max_evaluations`` is not used: the law is native and the integrator ladder is short."""

@@ -40,6 +40,8 @@ import numpy as np
 import opensim as osim
 
 from hertz_head_drop.engines.base import GAP_M, EngineError, Trajectory
+from hertz_head_drop.engines.hertz.alpha_mode import alpha_of, check_alpha
+from hertz_head_drop.engines.metrics import _crossing
 from hertz_head_drop.engines.hertz.reference import PULSE_COEF, max_compression
 from hertz_head_drop.scenes import DropScene, SceneError
 
@@ -157,7 +159,8 @@ class OpensimEngine:
     def __init__(self, k_N_per_m1p5: float | None = None, dissipation_c_s_per_m: float = 0.0,
                  integrator: str = "verlet", accuracy: float = ACCURACY,
                  samples_per_pulse: int = SAMPLES_PER_PULSE, gap_m: float = GAP_M,
-                 restitution: float | None = None, damping_formula: str = "exact"):
+                 restitution: float | None = None, damping_formula: str = "exact",
+                 alpha_mode: str = "per_speed", alpha_v0_mps: float | None = None):
         if str(integrator).lower() not in INTEGRATORS:
             raise SceneError(f"opensim: integrator {integrator!r}; valid: {', '.join(INTEGRATORS)}")
         for what, v in (("accuracy", accuracy), ("samples_per_pulse", samples_per_pulse)):
@@ -173,14 +176,15 @@ class OpensimEngine:
         self.gap_m = float(gap_m)
         self.restitution = None if restitution is None or float(restitution) == 1.0 else float(restitution)
         self.damping_formula = damping_formula
+        self.alpha_mode = check_alpha(alpha_mode, alpha_v0_mps if self.restitution is not None else 0.0)
+        self.alpha_v0_mps = None if alpha_v0_mps is None else float(alpha_v0_mps)
 
     def dissipation_c(self, scene: DropScene, k: float) -> float:
-        """Simbody's c for ``scene``: the fixed one, or alpha(e, impact) / 1.5."""
+        """Simbody's c for ``scene``: the fixed one, or alpha / 1.5 with alpha from the restitution at
+        the scene's impact speed (``alpha_mode="per_speed"``) or at ``alpha_v0_mps`` (``"constant"``)."""
         if self.restitution is None:
             return self.c
-        from hertz_head_drop.engines.hertz.dissipative import alpha_for
-        return alpha_for(scene.mass_kg, k, scene.v0_mps, self.restitution, self.damping_formula,
-                         scene.gravity_mps2) / 1.5
+        return alpha_of(scene, self.restitution, self.damping_formula, self.alpha_mode, self.alpha_v0_mps, k) / 1.5
 
     def params(self, scene: DropScene) -> dict:
         k = self.k if self.k is not None else scene.stiffness_N_per_m1p5
@@ -190,37 +194,23 @@ class OpensimEngine:
                 "HuntCrossleyForce.dissipation": self.dissipation_c(scene, k),
                 "integrator": self.integrator, "accuracy": self.accuracy, "samples_per_pulse": self.samples_per_pulse}
 
-    def simulate(self, scene: DropScene, model: "osim.Model | None" = None) -> Trajectory:
-        p = self.params(scene)
-        m, R, g, v0 = scene.mass_kg, scene.head.radius_m, scene.gravity_mps2, scene.v0_mps
-        k = p["contact_stiffness_N_per_m1.5"]
-        wall0 = time.perf_counter()
+    def _timing(self, scene: DropScene, k: float, c: float) -> tuple[float, float, float, float]:
+        """(tau, report interval, duration, largest step), s: tau is the no-gravity elastic pulse,
+        which sizes the run; the peak comes earlier with dissipation (t_peak/(tau/2) = 0.77 at
+        alpha v0 = 0.48), hence finer reports."""
+        m, g, v0 = scene.mass_kg, scene.gravity_mps2, scene.v0_mps
         d = float(max_compression(m, k, v0))
-        tau = PULSE_COEF * d / v0                       # no-gravity elastic pulse: sizes the run
-        c = p["HuntCrossleyForce.dissipation"]
+        tau = PULSE_COEF * d / v0
         alpha_v0 = 1.5 * c * v0
-        # the peak comes earlier with dissipation (t_peak/(tau/2) = 0.77 at alpha v0 = 0.48): finer reports
         report_dt = tau / (self.samples_per_pulse * (1.0 + 0.7 * max(alpha_v0, 0.0)))
         a_peak = k * d ** 1.5 / m
         duration = (scene.settings.duration_s if scene.settings.duration_s is not None else
                     (1.01 + 2.0 * g / a_peak + 0.2 * max(alpha_v0, 0.0)) * tau + 3 * report_dt)
-        max_step = min(scene.settings.timestep_s, tau / 10.0)
-        gap = self.gap_m
-        v_start = math.sqrt(v0 ** 2 - 2 * g * gap)     # touches the plane at exactly v0
-        t_touch = (v0 - v_start) / g
-        model = model or build_model(m, R, p["contact_modulus_Pa"], g, c, name=f"drop_{scene.name}")
-        rep = osim.TableReporter()
-        rep.setName(REPORTER)
-        rep.set_report_time_interval(report_dt)
-        model.addComponent(rep)
-        model.finalizeFromProperties()
-        coord = model.getCoordinateSet().get(COORD)
-        for out, label in (("value", "y"), ("speed", "ydot"), ("acceleration", "yddot")):
-            rep.addToReport(coord.getOutput(out), label)
-        state = model.initSystem()
-        coord.setValue(state, R + gap)
-        coord.setSpeedValue(state, -v_start)
-        state.setTime(0.0)
+        return tau, report_dt, duration, min(scene.settings.timestep_s, tau / 10.0)
+
+    def _manager(self, model, state, max_step: float):
+        """The Manager with this engine's integrator, interpolation off where the ABI call works;
+        returns (manager, integrator pointer or None)."""
         mgr = osim.Manager(model)
         mgr.setIntegratorMethod(INTEGRATORS[self.integrator])   # (re)creates the integrator: first
         mgr.setWriteToStorage(False)
@@ -236,7 +226,27 @@ class OpensimEngine:
             except Exception:  # pragma: no cover - a wheel without the pointer
                 ptr = None
         mgr.initialize(state)
-        t_end, calls = t_touch + duration, 1
+        return mgr, ptr
+
+    def _integrate(self, scene: DropScene, model, report_dt: float, t_end: float, max_step: float, tau: float):
+        """Integrate the drop from GAP_M above the plane (touching at v0): the reported states
+        (t, y, ydot, yddot), the integrate calls, whether reports were interpolated and the
+        integrator's steps (None when its counter is out of reach)."""
+        R, g = scene.head.radius_m, scene.gravity_mps2
+        rep = osim.TableReporter()
+        rep.setName(REPORTER)
+        rep.set_report_time_interval(report_dt)
+        model.addComponent(rep)
+        model.finalizeFromProperties()
+        coord = model.getCoordinateSet().get(COORD)
+        for out, label in (("value", "y"), ("speed", "ydot"), ("acceleration", "yddot")):
+            rep.addToReport(coord.getOutput(out), label)
+        state = model.initSystem()
+        coord.setValue(state, R + self.gap_m)
+        coord.setSpeedValue(state, -math.sqrt(scene.v0_mps ** 2 - 2 * g * self.gap_m))   # touches at exactly v0
+        state.setTime(0.0)
+        mgr, ptr = self._manager(model, state, max_step)
+        calls = 1
         try:
             mgr.integrate(t_end)
             table = osim.TableReporter.safeDownCast(model.getComponent(REPORTER)).getTable()
@@ -246,23 +256,45 @@ class OpensimEngine:
                 calls += 1
         except Exception as e:
             raise EngineError(f"opensim: integration of {scene.name!r} failed: {' '.join(str(e).split())}") from None
-        t = np.array(table.getIndependentColumn())
         y, ydot, yddot = table.getMatrix().to_numpy().T
-        x, v = R - y, -ydot
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(yddot))):
-            raise EngineError(f"opensim: simulation of {scene.name!r} went non-finite; check the contact parameters")
-        inside = x > 0
-        if not inside.any():
-            raise EngineError(f"opensim: the head never touched the plane in {scene.name!r}")
-        if x.max() >= R:
-            raise EngineError(f"opensim: the head tunnelled into the plane in {scene.name!r}: penetration "
-                              f"{x.max() * 1e3:.2f} mm >= radius {R * 1e3:.1f} mm; the contact is far too soft")
-        force = np.where(inside, m * (yddot + g), 0.0)   # zero out of contact (round-off)
-        i = int(np.argmax(inside))
-        t_c = t[i] if i == 0 else t[i - 1] + (t[i] - t[i - 1]) * (0.0 - x[i - 1]) / (x[i] - x[i - 1])
+        # the step count while the manager (which owns the integrator) is alive
+        steps = _ABI.steps_taken(ptr) if ptr is not None else None
+        return np.array(table.getIndependentColumn()), y, ydot, yddot, calls, ptr is None, steps
+
+    def simulate(self, scene: DropScene, model: "osim.Model | None" = None) -> Trajectory:
+        p = self.params(scene)
+        m, R, g, v0 = scene.mass_kg, scene.head.radius_m, scene.gravity_mps2, scene.v0_mps
+        k = p["contact_stiffness_N_per_m1.5"]
+        wall0 = time.perf_counter()
+        c = p["HuntCrossleyForce.dissipation"]
+        tau, report_dt, duration, max_step = self._timing(scene, k, c)
+        t_touch = (v0 - math.sqrt(v0 ** 2 - 2 * g * self.gap_m)) / g
+        model = model or build_model(m, R, p["contact_modulus_Pa"], g, c, name=f"drop_{scene.name}")
+        t, y, ydot, yddot, calls, interpolated, steps = self._integrate(scene, model, report_dt, t_touch + duration,
+                                                                        max_step, tau)
         info = {"opensim_version": opensim_version(), **p, "report_dt_s": report_dt, "max_step_s": max_step,
-                "interpolated_reports": ptr is None, "abi_error": _ABI_ERROR, "integrate_calls": calls,
-                "steps_taken": _ABI.steps_taken(ptr) if ptr is not None else None,
-                "wall_s": time.perf_counter() - wall0, "gap_m": gap, "v0_mps": v0}
-        return Trajectory(t_s=t - t_c, x_m=x, v_mps=v, a_mps2=force / m, force_N=force, mass_kg=m,
-                          engine="opensim", scene=scene.name, contact_gravity=True, info=info)
+                "interpolated_reports": interpolated, "abi_error": _ABI_ERROR, "integrate_calls": calls,
+                "steps_taken": steps,
+                "wall_s": time.perf_counter() - wall0, "gap_m": self.gap_m, "v0_mps": v0}
+        return trajectory(scene, t, y, ydot, yddot, info)
+
+
+def trajectory(scene: DropScene, t, y, ydot, yddot, info: dict) -> Trajectory:
+    """The drop's Trajectory from the reported states: x = R - y, v = -ydot, F = m (y'' + g) in
+    contact (0 outside, round-off), t = 0 at the interpolated first crossing of x = 0
+    (:func:`engines.metrics._crossing`); EngineError for a non-finite, missed or tunnelled contact."""
+    m, R, g = scene.mass_kg, scene.head.radius_m, scene.gravity_mps2
+    x, v = R - y, -ydot
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(yddot))):
+        raise EngineError(f"opensim: simulation of {scene.name!r} went non-finite; check the contact parameters")
+    inside = x > 0
+    if not inside.any():
+        raise EngineError(f"opensim: the head never touched the plane in {scene.name!r}")
+    if x.max() >= R:
+        raise EngineError(f"opensim: the head tunnelled into the plane in {scene.name!r}: penetration "
+                          f"{x.max() * 1e3:.2f} mm >= radius {R * 1e3:.1f} mm; the contact is far too soft")
+    force = np.where(inside, m * (yddot + g), 0.0)   # zero out of contact (round-off)
+    i = int(np.argmax(inside))
+    t_c = t[i] if i == 0 else _crossing(t, x, i - 1, i)
+    return Trajectory(t_s=t - t_c, x_m=x, v_mps=v, a_mps2=force / m, force_N=force, mass_kg=m,
+                      engine="opensim", scene=scene.name, contact_gravity=True, info=info)

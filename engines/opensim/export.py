@@ -62,9 +62,11 @@ def start_note(scenes) -> str:
     return start
 
 
-def dissipation_note(c_file, restitution, damping_formula, c_height_m=None, rows=None, scenes=None) -> str:
+def dissipation_note(c_file, restitution, damping_formula, c_height_m=None, rows=None, scenes=None,
+                     alpha: str | None = None) -> str:
     """Elastic, or the file's constant c and the speed-dependent restitution it gives (``rows``:
-    :func:`fit.achieved` of the file's force at ``scenes``)."""
+    :func:`fit.achieved` of the file's force at ``scenes``), and what the graded reference's e
+    rests on (``alpha``: :func:`engines.hertz.alpha_mode.alpha_statement`)."""
     if restitution is None:
         return "Dissipation 0: elastic, restitution 1 at every impact speed."
     text = (f"Dissipation c = {c_file:.6g} s/m (alpha = 1.5 c = {1.5 * c_file:.6g} s/m): the c for restitution "
@@ -75,7 +77,7 @@ def dissipation_note(c_file, restitution, damping_formula, c_height_m=None, rows
         text += ": this file gives e = " + "; ".join(
             f"{r['rebound_velocity_ratio']:.3f} at {s.drop_height_m:g} m (v0 {s.v0_mps:.3g} m/s)"
             for r, s in zip(rows, scenes))
-    return text + "."
+    return text + "." + (f" Graded against the Hunt-Crossley reference with {alpha}." if alpha else "")
 
 
 def force_element(osim_text: str) -> str:
@@ -115,9 +117,30 @@ def simulate_osim(path, scene, **engine_kw) -> Trajectory:
     return eng.simulate(scene.with_(head=head), model=model)
 
 
+def _scenes(subject, heights: list[float], dt: float, surface: str) -> list[DropScene]:
+    """The drop scenes at ``heights`` of a registry subject on ``surface``, or of a given DropScene."""
+    if isinstance(subject, DropScene):
+        return [subject.with_(height_m=h, contact_velocity_mps=None).with_settings(timestep_s=dt) for h in heights]
+    name0 = registry.canonical_subject(subject)
+    return [registry.drop(name0, surface, h).with_settings(timestep_s=dt) for h in heights]
+
+
+def _file_contact(tuned_eng: OpensimEngine, scenes, k: float, restitution, damping_formula, v_ref):
+    """(c in the file, its height, the file's engine, its rows): the one constant c an .osim holds
+    (the median tuned height's c; in the constant alpha mode that alpha / 1.5) and the errors of
+    that force at every height against the reference (``v_ref``: the constant-alpha law)."""
+    cs = sorted(tuned_eng.dissipation_c(s, k) for s in scenes)
+    c_file = cs[len(cs) // 2]
+    eng = OpensimEngine(dissipation_c_s_per_m=c_file, integrator=tuned_eng.integrator, accuracy=tuned_eng.accuracy,
+                        samples_per_pulse=tuned_eng.samples_per_pulse)
+    rows = achieved(eng, scenes, restitution, damping_formula, v_ref)   # what the written file gives, per height
+    c_height = next(s.drop_height_m for s in scenes if tuned_eng.dissipation_c(s, k) == c_file)
+    return c_file, c_height, eng, rows
+
+
 def export(subject, timestep_s: float, heights_m: Sequence[float], out_dir, surface: str = "aluminium",
            force: bool = False, argv=None, restitution: float | None = None, damping_formula: str = "exact",
-           **_: Any) -> dict[str, Any]:
+           alpha_mode: str = "per_speed", **_: Any) -> dict[str, Any]:
     """Tune (choose the integrator setting) for ``subject`` (a registry name, or a DropScene for
     a custom head or surface) at ``heights_m`` and write ``opensim_<subject>_drop.osim``,
     ``..._force.xml`` and ``....json`` to ``out_dir`` (existing files refused unless ``force``).
@@ -125,47 +148,57 @@ def export(subject, timestep_s: float, heights_m: Sequence[float], out_dir, surf
     With ``restitution`` the force's dissipation is Simbody's c = alpha / 1.5 of the Hunt-Crossley
     law at that restitution. An .osim holds one constant c while the law's alpha varies with the
     impact speed (alpha ~ (1 - e) / v0), so the file holds the c of the median tuned height and
-    ``achieved`` re-measures that constant c at every height (restitution error included).
+    ``achieved`` re-measures that constant c at every height (restitution error included), against
+    the reference of ``alpha_mode``: ``"per_speed"`` (default) alpha re-derived per impact speed
+    (e the target at every height), ``"constant"`` the file's own alpha (e varying with the speed).
     """
     out_dir = Path(out_dir)
     heights = [float(h) for h in heights_m]
     if not heights:
         raise ValueError("export: heights_m is empty")
     dt = float(timestep_s)
-    if isinstance(subject, DropScene):
-        scenes = [subject.with_(height_m=h, contact_velocity_mps=None).with_settings(timestep_s=dt) for h in heights]
-    else:
-        name0 = registry.canonical_subject(subject)
-        scenes = [registry.drop(name0, surface, h).with_settings(timestep_s=dt) for h in heights]
+    scenes = _scenes(subject, heights, dt, surface)
     s0 = scenes[0]
-    name = s0.head.name
     stem = file_stem("opensim", s0)
     paths = {"osim": out_dir / f"{stem}_drop.osim", "force_xml": out_dir / f"{stem}_force.xml",
              "json": out_dir / f"{stem}.json"}
     refuse_overwrite(paths, force)
     restitution = None if restitution is None or float(restitution) == 1.0 else float(restitution)
-    tuned_eng, params = tuned(scenes, dt, restitution, damping_formula)
+    tuned_eng, params = tuned(scenes, dt, restitution, damping_formula, alpha_mode)
+    choice = params.get("restitution", {})
     k = s0.stiffness_N_per_m1p5
-    cs = sorted(tuned_eng.dissipation_c(s, k) for s in scenes)
-    c_file = cs[len(cs) // 2]
-    eng = OpensimEngine(dissipation_c_s_per_m=c_file, integrator=tuned_eng.integrator, accuracy=tuned_eng.accuracy,
-                        samples_per_pulse=tuned_eng.samples_per_pulse)
-    rows = achieved(eng, scenes, restitution, damping_formula)   # what the written file gives, per height
+    c_file, c_height, eng, rows = _file_contact(tuned_eng, scenes, k, restitution, damping_formula,
+                                                choice.get("alpha_v0_mps"))
+    c_height = choice.get("alpha_height_m", c_height)   # constant alpha: every height's c is the file's
     ok = meets(rows)
     prov = provenance(argv)
     start = start_note(scenes)
-    c_height = next(s.drop_height_m for s in scenes if tuned_eng.dissipation_c(s, k) == c_file)
-    diss = dissipation_note(c_file, restitution, damping_formula, c_height, rows, scenes)
+    diss = dissipation_note(c_file, restitution, damping_formula, c_height, rows, scenes, choice.get("alpha"))
     w, metric, wh = worst_at(rows)
     graded = (f"worst |error| vs the reference {w:.3g} % ({metric} at {wh:g} m) over "
               f"{', '.join(f'{h:g}' for h in heights)} m ({'meets' if ok else 'does NOT meet'} the {TOL_PCT:g} % target)")
     text = write_osim(paths["osim"], s0, eng,
-                      comment=f"hertz-head-drop: {name} on {s0.surface.name}, OpenSim HuntCrossleyForce with the "
-                              f"Hertz k = {k:.6g} N/m^1.5 for a {s0.head.radius_m:g} m sphere; {graded}. {start} "
+                      comment=f"hertz-head-drop: {s0.head.name} on {s0.surface.name}, OpenSim HuntCrossleyForce with "
+                              f"the Hertz k = {k:.6g} N/m^1.5 for a {s0.head.radius_m:g} m sphere; {graded}. {start} "
                               f"{diss} {provenance_line(prov, xml_comment=True)}")
+    record = _record(s0, scenes, dt, heights, restitution, damping_formula, eng, tuned_eng, c_file, rows, ok, params,
+                     choice)
+    record.update({"provenance": prov, "tuned_for": f"{start} {diss}",
+                   "files": {k2: str(v) for k2, v in paths.items()}})
+    write_text(paths["force_xml"], "<!-- " + xml_comment(
+               f"hertz-head-drop: {s0.head.name} on {s0.surface.name}, k = {k:.6g} N/m^1.5 for a {s0.head.radius_m:g} m "
+               f"sphere; {graded}. {diss}") + " -->\n" + force_element(text) + "\n")
+    write_text(paths["json"], json.dumps(record, indent=2, default=float) + "\n")
+    return record
+
+
+def _record(s0, scenes, dt, heights, restitution, damping_formula, eng, tuned_eng, c_file, rows, ok, params,
+            choice) -> dict[str, Any]:
+    """The export's JSON record, up to its provenance."""
+    k = s0.stiffness_N_per_m1p5
     p = eng.params(s0)
-    record: dict[str, Any] = {
-        "engine": "opensim", "engine_version": opensim_version(), "subject": name, "surface": s0.surface.name,
+    return {
+        "engine": "opensim", "engine_version": opensim_version(), "subject": s0.head.name, "surface": s0.surface.name,
         "mass_kg": s0.mass_kg, "radius_m": s0.head.radius_m,
         "contact_stiffness_N_per_m1.5": k, "timestep_s": dt, "heights_m": heights, "mode": "native_hertz",
         "reference": ("Hertz with gravity during contact (m x'' = m g - k x^1.5), engines.hertz" if restitution is None
@@ -189,14 +222,7 @@ def export(subject, timestep_s: float, heights_m: Sequence[float], out_dir, surf
         "restitution": None if restitution is None else {
             "target": restitution, "damping_formula": damping_formula, "dissipation_c_in_file": c_file,
             "alpha_in_file_s_per_m": 1.5 * c_file,
-            "c_per_height": [{"height_m": s.drop_height_m, "c": tuned_eng.dissipation_c(s, k)} for s in scenes]},
+            "c_per_height": [{"height_m": s.drop_height_m, "c": tuned_eng.dissipation_c(s, k)} for s in scenes],
+            **{key: v for key, v in choice.items() if key not in ("target", "damping_formula")}},
         "settings_tried": params["settings_tried"],
-        "provenance": prov,
-        "tuned_for": f"{start} {diss}",
-        "files": {k2: str(v) for k2, v in paths.items()},
     }
-    write_text(paths["force_xml"], "<!-- " + xml_comment(
-               f"hertz-head-drop: {name} on {s0.surface.name}, k = {k:.6g} N/m^1.5 for a {s0.head.radius_m:g} m "
-               f"sphere; {graded}. {diss}") + " -->\n" + force_element(text) + "\n")
-    write_text(paths["json"], json.dumps(record, indent=2, default=float) + "\n")
-    return record

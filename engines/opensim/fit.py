@@ -13,6 +13,8 @@ import time
 
 from hertz_head_drop.engines.base import scene_heights
 from hertz_head_drop.engines.hertz import HertzEngine
+from hertz_head_drop.engines.hertz.alpha_mode import (ConstantAlphaReference, alpha_statement, check_alpha_mode,
+                                                    constant_alpha)
 from hertz_head_drop.engines.metrics import metrics
 from hertz_head_drop.engines.opensim.drop import OpensimEngine, opensim_version
 
@@ -22,11 +24,15 @@ LADDER = ((1e-3, 1100), (1e-4, 1100), (1e-5, 2200), (1e-6, 4400))   # (accuracy,
 COMPARED = ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "time_to_peak_ms")
 
 
-def achieved(engine: OpensimEngine, scenes, restitution=None, damping_formula="exact") -> list[dict]:
+def achieved(engine: OpensimEngine, scenes, restitution=None, damping_formula="exact",
+             alpha_v0_mps: float | None = None) -> list[dict]:
     """Per scene: the engine's metrics, the reference's (elastic Hertz, or the Hunt-Crossley
-    law at ``restitution``), the error in % of each compared metric and, dissipative, the
+    law at ``restitution``: alpha per impact speed, or with ``alpha_v0_mps`` the constant alpha
+    that gives it at that speed), the error in % of each compared metric and, dissipative, the
     restitution error (absolute)."""
-    hz = HertzEngine(contact_gravity=True, restitution=restitution, damping_formula=damping_formula)
+    hz = (HertzEngine(contact_gravity=True, restitution=restitution, damping_formula=damping_formula)
+          if restitution is None or alpha_v0_mps is None
+          else ConstantAlphaReference(restitution, damping_formula, alpha_v0_mps))
     out = []
     for s in scenes:
         m, mh = metrics(engine.simulate(s)), metrics(hz.simulate(s))
@@ -48,18 +54,38 @@ def worst(rows) -> float:
     return max(abs(v) for r in rows for k, v in r.items() if k.endswith("_err_pct"))
 
 
-def tuned(scenes, timestep_s: float, restitution: float | None = None, damping_formula: str = "exact"):
+def alpha_choice(scenes, restitution: float | None, damping_formula: str = "exact",
+                 alpha_mode: str = "per_speed") -> dict:
+    """Where the damped engine's alpha comes from (:mod:`engines.hertz.alpha_mode`): the mode, its
+    sentence and, constant, the alpha, the height and impact speed it gives ``restitution`` at
+    (the median of ``scenes``); {} for an elastic run."""
+    mode = check_alpha_mode(alpha_mode)
+    if restitution is None:
+        return {}
+    if mode == "per_speed":
+        return {"alpha_mode": mode, "alpha": alpha_statement(mode, restitution)}
+    alpha, at = constant_alpha(list(scenes), restitution, damping_formula)
+    return {"alpha_mode": mode, "alpha_s_per_m": alpha, "alpha_height_m": at.drop_height_m, "alpha_v0_mps": at.v0_mps,
+            "alpha": alpha_statement(mode, restitution, alpha, at.drop_height_m)}
+
+
+def tuned(scenes, timestep_s: float, restitution: float | None = None, damping_formula: str = "exact",
+          alpha_mode: str = "per_speed"):
     """``(OpensimEngine, params)`` for the Hertz law shared by ``scenes`` at ``timestep_s``
     (the integrator's largest step); with ``restitution``, for the Hunt-Crossley law (Simbody's
-    own force law: c = alpha / 1.5 per impact)."""
+    own force law: c = alpha / 1.5), alpha re-derived per impact (``alpha_mode="per_speed"``,
+    the default) or one constant alpha, the median tuned height's (``"constant"``: the
+    reference is the same law, and e varies with the impact speed)."""
     restitution = None if restitution is None or float(restitution) == 1.0 else float(restitution)
     base = [s.with_settings(timestep_s=timestep_s) for s in scenes]
     by_height = {h: next(s for s in base if round(s.drop_height_m, 9) == h) for h in scene_heights(base)}
+    choice = alpha_choice(by_height.values(), restitution, damping_formula, alpha_mode)
+    v_ref = choice.get("alpha_v0_mps")
     t0, tried = time.perf_counter(), []
     for acc, spp in LADDER:
         eng = OpensimEngine(accuracy=acc, samples_per_pulse=spp, restitution=restitution,
-                            damping_formula=damping_formula)
-        rows = achieved(eng, by_height.values(), restitution, damping_formula)
+                            damping_formula=damping_formula, alpha_mode=alpha_mode, alpha_v0_mps=v_ref)
+        rows = achieved(eng, by_height.values(), restitution, damping_formula, v_ref)
         tried.append({"accuracy": acc, "samples_per_pulse": spp, "worst_err_pct": round(worst(rows), 5)})
         if meets(rows):
             break
@@ -70,4 +96,6 @@ def tuned(scenes, timestep_s: float, restitution: float | None = None, damping_f
               "converged": meets(rows), "tol_pct": TOL_PCT, "simulations": len(tried) * len(rows),
               "fit_wall_s": round(time.perf_counter() - t0, 3), "worst_err_pct": round(worst(rows), 5),
               "settings_tried": tried, "achieved": rows, "opensim_version": opensim_version()}
+    if choice:
+        params["restitution"] = {"target": restitution, "damping_formula": damping_formula, **choice}
     return eng, params
