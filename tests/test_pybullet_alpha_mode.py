@@ -115,3 +115,19 @@ def test_damped_export_writes_every_file_and_says_which_alpha(tmp_path, mode):
     for row in doc["achieved"]:
         assert f"{row['height_m']:g} m: e {row['rebound_velocity_ratio']:.3f} (reference " \
                f"{row['reference_restitution']:.3f})" in snippet
+
+
+def test_damped_export_with_the_defaults_writes_its_json_and_snippet(tmp_path):
+    """Before: KeyError 'meets_target' (the snippet read the elastic record's fields) after the URDF."""
+    doc = export("neonate", DT, (0.3,), tmp_path, restitution=0.75)
+    assert set(doc["files"]) == {"urdf", "json", "snippet"}
+    for f in doc["files"].values():
+        assert open(f).read()
+    assert doc["meets_target"]["tol_pct"] == 2.0 and "provenance" in doc
+    assert json.loads(open(doc["files"]["json"]).read())["restitution"]["alpha_mode"] == "per_speed"
+
+
+def test_alpha_mode_names():
+    from hertz_head_drop.engines.hertz.alpha_mode import check_alpha_mode
+    assert check_alpha_mode("per-speed") == check_alpha_mode("PER_SPEED") == "per_speed"
+    assert check_alpha_mode("constant") == "constant"
