@@ -165,6 +165,8 @@ def tune_record(eng, params: dict, scenes, tol_pct: float, restitution: float | 
     params = dict(params)
     params.setdefault("tol_pct", float(tol_pct))
     if params.get("worst_err_pct") is None:
+        if restitution is not None:     # a damped fit measures against its own (alpha-mode) reference
+            raise EngineError(f"{params.get('engine')}: a damped tune must record its worst_err_pct")
         from hertz_head_drop.engines.hertz.reference import HertzEngine
         from hertz_head_drop.engines.metrics import metrics
         ref = HertzEngine(contact_gravity=True, restitution=restitution, damping_formula=damping_formula)

@@ -43,10 +43,11 @@ class SimulateRole:
 
 class TuneRole:
     def tune(self, run: str, scenes: Sequence, timestep_s: float, restitution: float | None = None,
-             damping_formula: str = "exact"):
+             damping_formula: str = "exact", alpha_mode: str = "per_speed"):
         """Calibrate run ``run`` (one of ``runs``) to the Hertz law shared by ``scenes`` at
         ``timestep_s`` (all heights jointly; one height is single-height mode); ``restitution``
-        e < 1 targets the Hunt–Crossley law instead (``engines/hertz/dissipative.py``).
+        e < 1 targets the Hunt–Crossley law instead (``engines/hertz/dissipative.py``), with alpha
+        re-derived per impact speed or one constant alpha (``alpha_mode``, ``engines/hertz/alpha_mode.py``).
         Returns ``(engine, params)``; ``params`` holds ``converged`` (the fit's own stopping
         test), ``worst_err_pct`` (the worst |relative error| over the tuned heights of peak,
         pulse width and compression at least, %), ``tol_pct`` and ``meets_target``

@@ -50,8 +50,14 @@ class MujocoBackend(EngineBackend):
         from hertz_head_drop.engines.mujoco.batch import simulate_batch
         return simulate_batch(scenes, nthread=nthread, until_rebound=until_rebound)
 
-    def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact"):
-        """``restitution`` e < 1: the Hunt–Crossley target (engines/hertz/dissipative.py)."""
+    def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact", alpha_mode="per_speed"):
+        """``restitution`` e < 1: the Hunt–Crossley target (engines/hertz/dissipative.py), with
+        alpha re-derived per impact speed; MuJoCo's damping is linear in xdot, and a fit to one
+        constant alpha is not offered (refused, not ignored)."""
+        from hertz_head_drop.engines.hertz.alpha_mode import check_alpha_mode
+        if restitution is not None and check_alpha_mode(alpha_mode) != "per_speed":
+            raise NotSupported("engine 'mujoco': alpha_mode 'constant' is not offered (its damped fit targets "
+                               "alpha re-derived per impact speed); use alpha_mode='per_speed' or engine 'opensim'")
         from hertz_head_drop.engines.mujoco.fit import tuned
         eng, params = tuned(scenes, timestep_s, restitution=restitution, damping_formula=damping_formula)
         return tune_record(eng, params, scenes, params["tol_pct"])

@@ -37,9 +37,9 @@ class OpensimBackend(EngineBackend):
         from hertz_head_drop.engines.opensim.drop import OpensimEngine
         return OpensimEngine(**kwargs)
 
-    def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact"):
+    def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact", alpha_mode="per_speed"):
         from hertz_head_drop.engines.opensim.fit import tuned
-        eng, params = tuned(scenes, timestep_s, restitution, damping_formula)
+        eng, params = tuned(scenes, timestep_s, restitution, damping_formula, alpha_mode)
         return tune_record(eng, params, scenes, params["tol_pct"])
 
     def export(self, subject, timestep_s, heights_m, out_dir, max_evaluations=None, **kw):

@@ -37,15 +37,16 @@ class PybulletBackend(EngineBackend):
         from hertz_head_drop.engines.pybullet.drop import PybulletEngine
         return PybulletEngine(**kwargs)
 
-    def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact"):
+    def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact", alpha_mode="per_speed"):
         """The stated target is the export's (``export.TARGET_TOL_PCT``, 2 %; dissipative
-        ``fit.TOL_DISSIPATIVE_PCT``): a least-squares fit has no tolerance of its own, and the
-        schedule's error is re-measured (``base.tune_record``)."""
+        ``restitution.TOL_DISSIPATIVE_PCT``): a least-squares fit has no tolerance of its own, and
+        the schedule's error is re-measured (``base.tune_record``)."""
         from hertz_head_drop.engines.pybullet.export import TARGET_TOL_PCT
-        from hertz_head_drop.engines.pybullet.fit import TOL_DISSIPATIVE_PCT, tuned, tuned_dissipative, tuned_scheduled
+        from hertz_head_drop.engines.pybullet.restitution import TOL_DISSIPATIVE_PCT
+        from hertz_head_drop.engines.pybullet.tune import tuned, tuned_dissipative, tuned_scheduled
         if restitution is not None and restitution != 1.0:  # Hunt-Crossley target (engines/hertz/dissipative.py)
             eng, params = tuned_dissipative(scenes, timestep_s, restitution, damping_formula,
-                                            scheduled_mode=run == "pybullet_scheduled")
+                                            scheduled_mode=run == "pybullet_scheduled", alpha_mode=alpha_mode)
             return tune_record(eng, params, scenes, TOL_DISSIPATIVE_PCT, restitution, damping_formula)
         eng, params = (tuned_scheduled if run == "pybullet_scheduled" else tuned)(scenes, timestep_s)
         return tune_record(eng, params, scenes, TARGET_TOL_PCT)
