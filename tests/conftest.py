@@ -15,7 +15,7 @@ class _FakeBackend(EngineBackend):
     def __init__(self, name, tune):
         self.name, self.runs, self._tune = name, (name,), tune
 
-    def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact"):
+    def tune(self, run, scenes, timestep_s, restitution=None, damping_formula="exact", alpha_mode="per_speed"):
         return self._tune(scenes, timestep_s)
 
 
