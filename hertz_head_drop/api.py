@@ -21,7 +21,7 @@ from typing import Any, Sequence
 from hertz_head_drop import engines
 from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 from hertz_head_drop.calibration.export import export
-from hertz_head_drop.compare.check_model import check as check_model
+from hertz_head_drop.compare.check_api import check as check_model
 from hertz_head_drop.compare.pipeline import run as run_all
 from hertz_head_drop.engines import example_model
 from hertz_head_drop.engines.base import Engine, Trajectory, calibration_target_note

@@ -18,6 +18,7 @@ require("mujoco")
 from tests.test_claims_check_model import _test_corridor  # noqa: E402  (its infant-corridor reader)
 
 from hertz_head_drop.compare import check_model as cm  # noqa: E402
+from hertz_head_drop.compare import check_stages  # noqa: E402  (the module Checker looks the corridor up in)
 from hertz_head_drop.engines.base import Trajectory  # noqa: E402
 from hertz_head_drop.engines.hertz import HertzEngine, history_gravity, peaks_gravity  # noqa: E402
 from hertz_head_drop.scenes import G_MPS2  # noqa: E402
@@ -214,7 +215,7 @@ def test_the_corridor_is_inclusive_at_both_ends(monkeypatch):
     tr = _engine_like(scale=1.10)
     peak = _grade(tr)[0].at["peak_accel_g", "model"]
     for mean in (peak + 5.0, peak - 5.0):
-        monkeypatch.setattr(cm, "_corridor", lambda *a, mean=mean: {"peak_accel_g": (mean, 5.0, "test (Table X)")})
+        monkeypatch.setattr(check_stages, "_corridor", lambda *a, mean=mean: {"peak_accel_g": (mean, 5.0, "test (Table X)")})
         rows = _grade(tr)[0]
         assert rows.at["peak_accel_g", "model"] in (rows.at["peak_accel_g", "corridor_low"],
                                                     rows.at["peak_accel_g", "corridor_high"])

@@ -244,6 +244,7 @@ def test_concave_fit_gives_no_finite_gaussian_radius():
 # --- 10. figures -----------------------------------------------------------------------------------
 def test_figures_clip_label_per_panel_and_full_trace(tmp_path, monkeypatch):
     from hertz_head_drop import io
+    from hertz_head_drop.compare.check_figures import write_figures
     from hertz_head_drop.engines.base import Trajectory
     from hertz_head_drop.engines.hertz import HertzEngine
     ref = HertzEngine(contact_gravity=True).simulate(cm.reference_scene("9mo", "aluminium", 0.3, 2.1594, 1e-4))
@@ -255,7 +256,7 @@ def test_figures_clip_label_per_panel_and_full_trace(tmp_path, monkeypatch):
                     contact_gravity=True)
     figs = {}
     monkeypatch.setattr(io, "save_figure", lambda path, fig: figs.__setitem__(Path(path).name, fig))
-    cm._figures(tmp_path, {"whole_model": {"traces": {0.3: (tr, ref)}}}, "head")
+    write_figures(tmp_path, {"whole_model": {"traces": {0.3: (tr, ref)}}}, "head")
     acc = [tx.get_text() for tx in figs["check_accel.png"].axes[0].get_legend().get_texts()]
     frc = [tx.get_text() for tx in figs["check_force_compression.png"].axes[0].get_legend().get_texts()]
     assert not any("clipped" in s for s in acc) and any("clipped" in s for s in frc)
