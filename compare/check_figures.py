@@ -58,7 +58,7 @@ def panels(runs: dict, head_name: str) -> dict[float, list[dict]]:
             tr, own_ref = r["traces"][h]
             col = (ENGINE_COLOURS.get(tr.engine) if stage == "as_given" else
                    "tab:purple" if stage == "whole_model" else "tab:green")
-            if False and "whole" in r:  # TEMP   # graded against the force law in the same whole model, not the isolated Hertz law
+            if "whole" in r:   # graded against the force law in the same whole model, not the isolated Hertz law
                 curves.append(_curve(WHOLE_REF_LABEL, stage, "reference", own_ref, _window(own_ref, ref), "-",
                                      "plum"))
             curves.append(_curve(f"{head_name} {stage}", stage, "model", tr, _window(tr, ref),
