@@ -108,17 +108,24 @@ def analyse(st, k_N_per_m1p5: float) -> dict:
         "penetration_without_force_ms": inactive * dt * 1e3,
         "penetration_at_first_force_mm": float(x[j0]) * 1e3,
     })
-    notes = []
-    if out["other_force_during_pulse_N"] > 0:
-        notes.append(f"other parts were on the floor during the head's pulse (up to {out['other_force_during_pulse_N']:.0f}"
-                     " N): the head did not strike alone")
-    if inactive:
-        notes.append(f"the head penetrated the floor {inactive * dt * 1e3:.2f} ms before any force "
-                     f"({x[j0] * 1e3:.2f} mm at the first force; k x^1.5 would be {k_N_per_m1p5 * x[j0] ** 1.5:.0f} N)")
-    if not out["head_separated"]:
-        notes.append("the head was still on the floor at the end of the simulated time")
-    out["notes"] = notes
+    out["notes"] = _pulse_notes(out, k_N_per_m1p5, inactive * dt * 1e3, float(x[j0]))
     return out
+
+
+def _pulse_notes(m: dict, k_N_per_m1p5: float, inactive_ms: float, x0_m: float) -> list[str]:
+    """What makes a fall's head pulse other than a lone Hertz strike: other parts on the floor,
+    penetration before any force (``inactive_ms`` long, ``x0_m`` deep at the first force: an
+    inactive constraint contact), no separation."""
+    notes = []
+    if m["other_force_during_pulse_N"] > 0:
+        notes.append(f"other parts were on the floor during the head's pulse (up to {m['other_force_during_pulse_N']:.0f}"
+                     " N): the head did not strike alone")
+    if inactive_ms:
+        notes.append(f"the head penetrated the floor {inactive_ms:.2f} ms before any force "
+                     f"({x0_m * 1e3:.2f} mm at the first force; k x^1.5 would be {k_N_per_m1p5 * x0_m ** 1.5:.0f} N)")
+    if not m["head_separated"]:
+        notes.append("the head was still on the floor at the end of the simulated time")
+    return notes
 
 
 @dataclass

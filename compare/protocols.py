@@ -80,6 +80,16 @@ def _rule(rule, measured, unit, limit, passed, note=""):
             "pass": passed, "note": note}
 
 
+def _offaxis_rule(p: Protocol, offaxis_filtered_g) -> dict:
+    """The off-axis limit: max |filtered off-axis component| <= ``p.offaxis_max_g``, or not graded
+    (and why) when the drop gives no off-axis channel."""
+    rule, limit = f"{p.offaxis_axis}_component", f"<= {p.offaxis_max_g:g} g"
+    if offaxis_filtered_g is None:
+        return _rule(rule, math.nan, "g", limit, None, OFFAXIS_NOT_MEASURED)
+    off = float(np.abs(offaxis_filtered_g).max())
+    return _rule(rule, off, "g", limit, bool(off <= p.offaxis_max_g))
+
+
 def grade_pulse(p: Protocol, t_s, a_g, height_m: float, subject: str | None = None, offaxis_g=None,
                 filtered: bool = False) -> dict:
     """Grade one drop: ``a_g`` is the head acceleration along the contact normal (g, signed),
@@ -130,13 +140,7 @@ def grade_pulse(p: Protocol, t_s, a_g, height_m: float, subject: str | None = No
                            f"{p.duration_min_ms:g}-{p.duration_max_ms:g} ms",
                            bool(p.duration_min_ms <= dur <= p.duration_max_ms)))
     if p.offaxis_max_g is not None:
-        if len(chans) > 1:
-            off = float(np.abs(chans[1]).max())
-            rules.append(_rule(f"{p.offaxis_axis}_component", off, "g", f"<= {p.offaxis_max_g:g} g",
-                               bool(off <= p.offaxis_max_g)))
-        else:
-            rules.append(_rule(f"{p.offaxis_axis}_component", math.nan, "g", f"<= {p.offaxis_max_g:g} g", None,
-                               OFFAXIS_NOT_MEASURED))
+        rules.append(_offaxis_rule(p, chans[1] if len(chans) > 1 else None))
     graded = [r for r in rules if r["pass"] is not None]
     return {"protocol": p.name, "height_m": float(height_m), "cfc": p.cfc, "sample_rate_hz": fs,
             "peak_resultant_g": peak, "rules": rules, "passed": all(r["pass"] for r in graded),
@@ -234,8 +238,7 @@ def check_protocol(p: Protocol, model_path, body: str | None, geom: str | None, 
     grade each drop with :func:`grade_pulse`; returns (record, {height: trajectory}); the
     record's ``passed`` is every graded rule at every height."""
     from hertz_head_drop import engines
-    from hertz_head_drop.engines.base import MIN_STEPS_PER_PULSE
-    from hertz_head_drop.engines.user_model import CheckError
+    from hertz_head_drop.engines.base import MIN_STEPS_PER_PULSE, require_steps
     backend = engines.backend(engine)
     head = backend.isolate(model_path, body=body, geom=geom, mass_kg=mass_kg)
     geo = head.geometry()
@@ -245,10 +248,8 @@ def check_protocol(p: Protocol, model_path, body: str | None, geom: str | None, 
     per, traces = [], {}
     for h, rh in zip(p.heights_m, ref["per_height"]):
         tau = rh["pulse_width_mid_ms"] * 1e-3
-        if tau / timestep_s < MIN_STEPS_PER_PULSE:
-            raise CheckError(f"check_model: --timestep {timestep_s:g} s gives {tau / timestep_s:.1f} steps over the "
-                             f"{tau * 1e3:.2f} ms pulse of the corridor's middle at {h:g} m; use --timestep "
-                             f"{tau / MIN_STEPS_PER_PULSE:.2g} or less")
+        require_steps(tau, timestep_s, "check_model", f"of the corridor's middle at {h:g} m",
+                      fix=f"Fix: use timestep_s <= {tau / MIN_STEPS_PER_PULSE:.3g} s (e.g. 1e-5 s).")
         tr = backend.simulate_head(head, h, timestep_s, G_MPS2, max(10 * tau, 0.1))
         g = grade_pulse(p, tr.t_s, tr.a_mps2 / G_MPS2, h, subject)
         g["max_tilt_deg"] = float(tr.info.get("max_tilt_deg", math.nan))
