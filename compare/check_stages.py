@@ -25,7 +25,7 @@ from hertz_head_drop.scenes import G_MPS2
 def require_timestep(pulse_s: float, timestep_s: float, height_m: float) -> None:
     """The resolution rule for check_model's timestep at one height (TimestepTooCoarseError)."""
     require_steps(pulse_s, timestep_s, "check_model", f"at {height_m:g} m",
-                  fix=f"Fix: use timestep_s <= {pulse_s / MIN_STEPS_PER_PULSE:.3g} s (e.g. 1e-4 s).")
+                  fix=f"Fix: use timestep_s <= {pulse_s / MIN_STEPS_PER_PULSE:.3g} s.")
 
 
 class Checker:

@@ -249,7 +249,7 @@ def check_protocol(p: Protocol, model_path, body: str | None, geom: str | None, 
     for h, rh in zip(p.heights_m, ref["per_height"]):
         tau = rh["pulse_width_mid_ms"] * 1e-3
         require_steps(tau, timestep_s, "check_model", f"of the corridor's middle at {h:g} m",
-                      fix=f"Fix: use timestep_s <= {tau / MIN_STEPS_PER_PULSE:.3g} s (e.g. 1e-5 s).")
+                      fix=f"Fix: use timestep_s <= {tau / MIN_STEPS_PER_PULSE:.3g} s.")
         tr = backend.simulate_head(head, h, timestep_s, G_MPS2, max(10 * tau, 0.1))
         g = grade_pulse(p, tr.t_s, tr.a_mps2 / G_MPS2, h, subject)
         g["max_tilt_deg"] = float(tr.info.get("max_tilt_deg", math.nan))
