@@ -72,26 +72,29 @@ def resolve_protocol(protocol: str | None, subject: str | None, heights_m, surfa
     return p, list(p.heights_m), p.surface
 
 
-def protocol_grade(p, model_path, body, geom, engine: str, timestep_s, mass_kg, subject) -> dict:
-    """The protocol's certification drop of the isolated head (compare/protocols.py), graded."""
+def protocol_grade(p, model_path, body, geom, engine: str, timestep_s, mass_kg, subject, impact_site=None) -> dict:
+    """The protocol's certification drop of the isolated head (compare/protocols.py), graded; struck
+    at ``impact_site`` when given (its off-axis component then graded in the head frame)."""
     from hertz_head_drop.compare import protocols
     dt = timestep_s if timestep_s is not None else DEFAULT_TIMESTEP_S
     if not (dt > 0 and math.isfinite(dt)):
         raise CheckError(f"check_model: --timestep {timestep_s!r} must be > 0 s (e.g. 1e-4)")
     try:
-        return protocols.check_protocol(p, model_path, body, geom, engine, dt, mass_kg=mass_kg, subject=subject)[0]
+        return protocols.check_protocol(p, model_path, body, geom, engine, dt, mass_kg=mass_kg, subject=subject,
+                                        impact_site=impact_site)[0]
     except protocols.ProtocolError as e:
         raise CheckError(f"check_model: {e}") from None
 
 
-def _protocol_only(p, model_path, body, geom, engine, timestep_s, mass_kg, out, **age_group) -> CheckResult:
+def _protocol_only(p, model_path, body, geom, engine, timestep_s, mass_kg, out, impact_site,
+                   **age_group) -> CheckResult:
     """``protocol`` without ``subject``: only the protocol's own grading (no infant Hertz law)."""
     for opt, val in age_group.items():
         if val:
             raise CheckError(f"check_model: --{opt.replace('_', '-')} grades against an age group's law; "
                              "give --subject with it")
     out = io.check_writable(Path(out))
-    prec = protocol_grade(p, model_path, body, geom, engine, timestep_s, mass_kg, None)
+    prec = protocol_grade(p, model_path, body, geom, engine, timestep_s, mass_kg, None, impact_site)
     return CheckResult({"passed": prec["passed"], "protocol": prec}, out, protocol=prec, protocol_only=True)
 
 
@@ -269,7 +272,7 @@ def check(model_path, subject: str | None = None, body: str | None = None, geom:
     heights_m = parse_heights(heights_m, allow_high)
     p, heights_m, surface = resolve_protocol(protocol, subject, heights_m, surface)
     if p is not None and subject is None:
-        res = _protocol_only(p, model_path, body, geom, engine, timestep_s, mass_kg, out, apply=apply,
+        res = _protocol_only(p, model_path, body, geom, engine, timestep_s, mass_kg, out, impact_site, apply=apply,
                              whole_model=whole_model, restitution=restitution)
         return write_outputs(res, model_path) if write else res
     backend, subject_c, heights, params, dt = _inputs(engine, whole_model, subject, surface, heights_m, tol_pct,
@@ -297,7 +300,8 @@ def check(model_path, subject: str | None = None, body: str | None = None, geom:
         passed = passed and own_fall.verdict(falls) is not False
     record = _record(model_path, engine, backend, head, geo, ck, heights, dt, runs, fits, passed, verdict_stages,
                      applied, applied_whole, falls, out)
-    prec = protocol_grade(p, model_path, body, geom, engine, timestep_s, mass_kg, subject) if p is not None else None
+    prec = (protocol_grade(p, model_path, body, geom, engine, timestep_s, mass_kg, subject, impact_site)
+            if p is not None else None)
     res = CheckResult(record, out, rows, fits, runs, head.name, falls, prec)
     return write_outputs(res, model_path) if write else res
 

@@ -47,6 +47,11 @@ J211_MIN_RATE_PER_CFC = 10.0      # sample rate below 10 x CFC is noted (J211 as
 SITE_NOT_APPLIED = "not applied: the isolated drop strikes the head's underside"
 OFFAXIS_NOT_MEASURED = ("not measured: the isolated head falls straight down without rotation and the drop "
                         "records the normal contact force only, so this limit is not graded")
+OFFAXIS_NO_SITE = ("not graded: the isolated drop strikes the head's lowest point in its reference pose, not the "
+                   "protocol's site; give --impact-site (e.g. forehead) to strike it there and grade the head-frame "
+                   "component")
+# the protocol's off-axis component: its index in the head frame (+x forehead, +y left, +z crown; engines.user_model)
+OFFAXIS_HEAD_AXIS = {"lateral": 1, "x": 0}
 
 
 # -- grading ------------------------------------------------------------------------------
@@ -80,21 +85,62 @@ def _rule(rule, measured, unit, limit, passed, note=""):
             "pass": passed, "note": note}
 
 
-def _offaxis_rule(p: Protocol, offaxis_filtered_g) -> dict:
+def _offaxis_rule(p: Protocol, offaxis_filtered_g, bound_g: float = 0.0, note: str = "") -> dict:
     """The off-axis limit: max |filtered off-axis component| <= ``p.offaxis_max_g``, or not graded
-    (and why) when the drop gives no off-axis channel."""
+    (``note`` says why, default :data:`OFFAXIS_NOT_MEASURED`) when the drop gives no off-axis channel.
+    ``bound_g``: the channel's uncertainty (g, after filtering); graded only where the measured
+    value +- that bound lies on one side of the limit."""
     rule, limit = f"{p.offaxis_axis}_component", f"<= {p.offaxis_max_g:g} g"
     if offaxis_filtered_g is None:
-        return _rule(rule, math.nan, "g", limit, None, OFFAXIS_NOT_MEASURED)
+        return _rule(rule, math.nan, "g", limit, None, note or OFFAXIS_NOT_MEASURED)
     off = float(np.abs(offaxis_filtered_g).max())
-    return _rule(rule, off, "g", limit, bool(off <= p.offaxis_max_g))
+    passed = (True if off + bound_g <= p.offaxis_max_g else False if off - bound_g > p.offaxis_max_g else None)
+    why = "" if passed is not None else f"; not graded: within +-{bound_g:.3g} g of the limit"
+    return _rule(rule, off, "g", limit, passed, note + (f" (+-{bound_g:.3g} g)" if bound_g else "") + why)
+
+
+def cfc_gain_l1(sample_rate_hz: float, cfc: float) -> float:
+    """sum |h| of the CFC filter's impulse response (engines.metrics.cfc_filter, forward-backward):
+    the largest factor by which it can amplify the maximum of a bounded error sequence."""
+    n = int(40 * sample_rate_hz / cfc) | 1
+    d = np.zeros(n)
+    d[n // 2] = 1.0
+    return float(np.abs(cfc_filter(d, sample_rate_hz, cfc)).sum())
+
+
+def offaxis_channel(p: Protocol, head, tr):
+    """The protocol's off-axis component of the isolated head's acceleration in the head frame:
+    (component g or None, its error bound g before filtering, note).
+
+    The drop records the contact's normal (vertical) force F; a head-mounted accelerometer reads
+    F/m along the world vertical e_z, whose head-frame components are R^T e_z (R = the head's
+    world rotation at the strike, ``head.drop_rot``): component_i = R[2, i] F / m. A head that
+    turns by theta during the drop moves that direction by at most 2 sin(theta / 2), so the error
+    is at most |F/m| 2 sin(theta / 2) (``tr.info["tilt_deg"]``). Friction is not recorded; a head
+    that does not turn has no slip at the contact. Not graded without a struck site (``head.site``)
+    or without a recorded turn."""
+    if not head.site:
+        return None, 0.0, OFFAXIS_NO_SITE
+    tilt = tr.info.get("tilt_deg")
+    if tilt is None or len(tilt) != len(tr.t_s):
+        return None, 0.0, (f"not graded: the {tr.engine} drop records no head orientation over time, so the head "
+                           "frame during the pulse is unknown")
+    i = OFFAXIS_HEAD_AXIS[p.offaxis_axis]
+    R = np.asarray(head.drop_rot, float)
+    a_g = tr.a_mps2 / G_MPS2
+    bound = float(np.max(np.abs(a_g) * 2 * np.sin(np.radians(np.asarray(tilt, float)) / 2)))
+    note = (f"head-frame {p.offaxis_axis} component (axis {'xyz'[i]} of body {head.body_name or head.name!r}) of "
+            f"the normal contact acceleration, struck at {head.site['site']}: {R[2, i]:+.4g} x the resultant; the "
+            f"head turned at most {float(np.max(tilt)):.3g} deg; friction not recorded")
+    return R[2, i] * a_g, bound, note
 
 
 def grade_pulse(p: Protocol, t_s, a_g, height_m: float, subject: str | None = None, offaxis_g=None,
-                filtered: bool = False) -> dict:
+                filtered: bool = False, offaxis_bound_g: float = 0.0, offaxis_note: str = "") -> dict:
     """Grade one drop: ``a_g`` is the head acceleration along the contact normal (g, signed),
-    ``offaxis_g`` the protocol's off-axis component (g) when measured. Filters with CFC
-    ``p.cfc`` (unless ``filtered``) and returns {rules: [...], passed, not_graded, ...}."""
+    ``offaxis_g`` the protocol's off-axis component (g) when measured (``offaxis_bound_g`` its
+    error bound before filtering, ``offaxis_note`` how it was measured or why not). Filters with
+    CFC ``p.cfc`` (unless ``filtered``) and returns {rules: [...], passed, not_graded, ...}."""
     chans = [a_g] + ([offaxis_g] if offaxis_g is not None else [])
     t, dt, chans = _uniform(t_s, *chans)
     fs = 1.0 / dt
@@ -140,7 +186,8 @@ def grade_pulse(p: Protocol, t_s, a_g, height_m: float, subject: str | None = No
                            f"{p.duration_min_ms:g}-{p.duration_max_ms:g} ms",
                            bool(p.duration_min_ms <= dur <= p.duration_max_ms)))
     if p.offaxis_max_g is not None:
-        rules.append(_offaxis_rule(p, chans[1] if len(chans) > 1 else None))
+        gain = cfc_gain_l1(fs, p.cfc) if (offaxis_bound_g and not filtered) else 1.0
+        rules.append(_offaxis_rule(p, chans[1] if len(chans) > 1 else None, gain * offaxis_bound_g, offaxis_note))
     graded = [r for r in rules if r["pass"] is not None]
     return {"protocol": p.name, "height_m": float(height_m), "cfc": p.cfc, "sample_rate_hz": fs,
             "peak_resultant_g": peak, "rules": rules, "passed": all(r["pass"] for r in graded),
@@ -232,15 +279,16 @@ def reference_lines(ref: dict) -> list[str]:
 
 # -- a user's model (check_model --protocol) ----------------------------------------------
 def check_protocol(p: Protocol, model_path, body: str | None, geom: str | None, engine: str, timestep_s: float,
-                   mass_kg: float | None = None, subject: str | None = None) -> dict:
+                   mass_kg: float | None = None, subject: str | None = None, impact_site: str | None = None) -> dict:
     """Drop the isolated head of a user's model at the protocol's heights (engines'
     ``isolate`` / ``simulate_head``; the protocol's plate is the engine's rigid plane) and
     grade each drop with :func:`grade_pulse`; returns (record, {height: trajectory}); the
     record's ``passed`` is every graded rule at every height."""
     from hertz_head_drop import engines
     from hertz_head_drop.engines.base import MIN_STEPS_PER_PULSE, require_steps
+    from hertz_head_drop.engines.user_model import turn_to_site
     backend = engines.backend(engine)
-    head = backend.isolate(model_path, body=body, geom=geom, mass_kg=mass_kg)
+    head = turn_to_site(backend.isolate(model_path, body=body, geom=geom, mass_kg=mass_kg), impact_site)
     geo = head.geometry()
     r_eff = geo.get("effective_radius_m")
     r_eff = float(r_eff) if (r_eff is not None and math.isfinite(r_eff) and r_eff > 0) else None
@@ -251,7 +299,9 @@ def check_protocol(p: Protocol, model_path, body: str | None, geom: str | None, 
         require_steps(tau, timestep_s, "check_model", f"of the corridor's middle at {h:g} m",
                       fix=f"Fix: use timestep_s <= {tau / MIN_STEPS_PER_PULSE:.3g} s.")
         tr = backend.simulate_head(head, h, timestep_s, G_MPS2, max(10 * tau, 0.1))
-        g = grade_pulse(p, tr.t_s, tr.a_mps2 / G_MPS2, h, subject)
+        off, bound, note = offaxis_channel(p, head, tr) if p.offaxis_max_g is not None else (None, 0.0, "")
+        g = grade_pulse(p, tr.t_s, tr.a_mps2 / G_MPS2, h, subject, offaxis_g=off, offaxis_bound_g=bound,
+                        offaxis_note=note)
         g["max_tilt_deg"] = float(tr.info.get("max_tilt_deg", math.nan))
         per.append(g)
         traces[h] = tr
@@ -262,7 +312,10 @@ def check_protocol(p: Protocol, model_path, body: str | None, geom: str | None, 
             "heights_m": list(p.heights_m), "height_tol_m": p.height_tol_m, "surface": p.surface,
             "surface_note": ("the engine's rigid plane (check_model's isolated drop); the protocol's plate is "
                              f"{p.surface}"),
-            "site": f"{site} ({SITE_NOT_APPLIED})", "cfc": p.cfc, "per_height": per,
+            "site": (f"{site} ({SITE_NOT_APPLIED})" if not head.site else
+                     f"{site}; struck at {head.site['site']} (--impact-site; head-frame direction "
+                     f"{', '.join(f'{v:.3g}' for v in head.site['direction_head_frame'])})"),
+            "cfc": p.cfc, "per_height": per,
             "passed": all(g["passed"] for g in per), "not_graded": sorted({r for g in per for r in g["not_graded"]}),
             "hertz_reference": ref, "sources": p.sources, "unchecked": p.note}, traces
 
