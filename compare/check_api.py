@@ -246,7 +246,8 @@ def _record(model_path, engine, backend, head, geo, ck: Checker, heights, dt, ru
         "applied": applied, "applied_whole": applied_whole, "figures": list(check_figures.FILES),
         "whole_model": runs["whole_model"]["whole"] if "whole_model" in runs else None,
         **({"own_falls": [r.to_dict() for r in falls]} if falls else {}),
-        "files": {"csv": str(out / "check.csv"), "json": str(out / "check.json"), "report": str(out / "report.md")},
+        "files": {"csv": str(out / "check.csv"), "json": str(out / "check.json"), "report": str(out / "report.md"),
+                  **({"own_falls_csv": str(out / "own_falls.csv")} if falls else {})},
     }
 
 
@@ -302,6 +303,8 @@ def check(model_path, subject: str | None = None, body: str | None = None, geom:
                      applied, applied_whole, falls, out)
     prec = (protocol_grade(p, model_path, body, geom, engine, timestep_s, mass_kg, subject, impact_site)
             if p is not None else None)
+    if prec is not None:   # check.json carries the protocol's grading beside the age group's
+        record["protocol"] = prec
     res = CheckResult(record, out, rows, fits, runs, head.name, falls, prec)
     return write_outputs(res, model_path) if write else res
 
@@ -320,17 +323,13 @@ def write_outputs(res: CheckResult, model_path) -> CheckResult:
         return res
     check_figures.write_figures(out, res.runs, res.head_name)
     io.write_csv(out / "check.csv", res.rows)
-    json_rec = dict(res.record, **({"protocol": res.protocol} if res.protocol is not None else {}))
-    io.write_json(out / "check.json", json_rec)
+    io.write_json(out / "check.json", res.record)
     if res.falls:
         from hertz_head_drop.compare import own_fall
         io.write_csv(out / "own_falls.csv", pd.DataFrame(own_fall.rows(res.falls)))
-        res.record["files"]["own_falls_csv"] = str(out / "own_falls.csv")
     text = report_md(res.record, res.rows, res.fits, res.falls)
     if res.protocol is not None:
         text = text.rstrip("\n") + "\n\n" + "\n".join(lines) + "\n"
     io.write_text(out / "report.md", text)
-    if res.protocol is not None:
-        res.record["protocol"] = res.protocol
     return res
 
