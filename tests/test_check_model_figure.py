@@ -13,6 +13,7 @@ the drawn Hertz curve while the table said it was above its reference.
 from pathlib import Path
 
 import numpy as np
+import pybullet_data
 import pytest
 
 from tests.helpers import require
@@ -23,7 +24,7 @@ from hertz_head_drop import io  # noqa: E402
 from hertz_head_drop.compare.check_api import check  # noqa: E402
 from hertz_head_drop.compare.check_figures import WHOLE_REF_LABEL, panels  # noqa: E402
 
-DATA = Path(__import__("pybullet_data").getDataPath())
+DATA = Path(pybullet_data.getDataPath())
 HUMANOID_MJCF = DATA / "mjcf" / "humanoid.xml"
 
 
