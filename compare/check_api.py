@@ -9,6 +9,29 @@ The stages (compare/check_stages.py): the isolated head as given, the patched he
 (``apply``), the whole model falling head first (``whole_model``) and the user's own falls
 (``scenarios``, compare/own_fall.py). Grading: |departure from the reference| <= tolerance on
 peak acceleration, pulse width, compression (``tol_pct``) and HIC15 (``hic_tol_pct``).
+
+The head (the named body with all its collision geoms, or the named geom alone) is taken out of
+the model as a free rigid body with its own mass, inertia and collision geometry and dropped
+without rotation from each height (the isolated-head protocol dummy heads are certified with).
+The reference is the age group's calibrated Hertz law (its k, on the surface as
+``scenes.registry.drop`` gives it) with the *model head's* mass, gravity kept during contact.
+``apply`` patches exported contact parameters (calibration/export.py) into the model, writes the
+patched file next to the report and re-runs the check on it. A MuJoCo head attached to a body is
+also graded, by default, in the whole model falling head first from each height onto the
+model's own floor (scenario ``drop:lead:H``); ``scenarios`` grades falls of the user's own
+(drop:SITE:H, topple:DIR[:DEG], keyframe:NAME, state:FILE.json) against the exact force law in
+the same model and fall, and ``isolated_only`` keeps the isolated test alone. ``whole_model``
+(MuJoCo) drops the whole model with the head leading on a plane of its own and grades its native
+head contact against the exact force-law contact (F = k x^1.5 applied each step) in the same
+model, with the effective mass at the contact; with ``apply`` a second patched model is written
+for that impact (``*_patched_whole.xml``). This stage is part of the verdict.
+
+``protocol`` (compare/protocols.py, data/protocols.csv) adds a certification drop: the
+protocol's heights and surface, SAE J211 CFC 1000, the peak resultant corridor,
+unimodality/ringing, the duration rule and, where the head is struck at ``impact_site``, the
+off-axis (lateral or X) component in the head frame; a rule the run cannot grade is "not graded"
+with its reason, and the verdict names it. With ``subject`` the age-group check runs too (on the
+protocol's heights and surface) and both verdicts count.
 """
 from __future__ import annotations
 

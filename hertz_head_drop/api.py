@@ -6,7 +6,7 @@
     cal = hhd.calibrate(scene, engine="mujoco")       # engine contact tuned to that law at the timestep
     run = cal.simulate(scene)                         # a DropResult: trajectory + metrics
     rec = hhd.export("mujoco", "9mo", "results/export", heights_m=(0.15, 0.3))
-    chk = hhd.check_model("my_dummy.xml", "9mo", geom="head", out="results/check")
+    chk = hhd.check_model("my_dummy.xml", "9mo", geom="head", out="results/check")   # a CheckResult
     hc = hhd.HeadContact(model, body="head", subject="11mo")   # your own MuJoCo loop: hc.step(data)
     fall = hhd.check_fall("mimo.xml", "head", "topple:back")    # your own fall, graded in the same model
 
@@ -22,6 +22,7 @@ from hertz_head_drop import engines
 from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 from hertz_head_drop.calibration.export import export
 from hertz_head_drop.compare.check_api import check as check_model
+from hertz_head_drop.compare.check_result import CheckResult
 from hertz_head_drop.compare.pipeline import run as run_all
 from hertz_head_drop.engines import example_model
 from hertz_head_drop.engines.base import Engine, Trajectory, calibration_target_note
@@ -29,7 +30,7 @@ from hertz_head_drop.engines.metrics import metrics
 from hertz_head_drop.scenes import DropScene, EngineSettings, Head, Surface, registry
 
 __all__ = ["drop_scene", "hertz", "simulate", "calibrate", "export", "check_model", "run_all", "metrics", "example_model",
-           "DropResult", "Calibration", "CalibrationRangeWarning", "CalibrationTargetWarning", "DropScene", "Head", "Surface", "EngineSettings", "HeadContact", "check_fall"]
+           "DropResult", "Calibration", "CheckResult", "CalibrationRangeWarning", "CalibrationTargetWarning", "DropScene", "Head", "Surface", "EngineSettings", "HeadContact", "check_fall"]
 
 
 def __getattr__(name: str):   # MuJoCo-only names, imported on first use
