@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from hertz_head_drop.errors import HHDError
 from hertz_head_drop.scenes.scene import DropScene
 
 _ERR_KEYS = ("peak_accel_err_pct", "pulse_width_err_pct", "max_compression_err_pct")
@@ -33,7 +34,7 @@ def target_verdict(achieved: list[dict], tol_pct: float) -> dict[str, Any]:
             "worst_metric": worst[2], "met": bool(worst[0] <= tol_pct)}
 
 
-class ExportExistsError(FileExistsError):
+class ExportExistsError(HHDError, FileExistsError):
     """An export would replace files an earlier export wrote. The message names the API's
     ``force=True`` / ``out_dir``; :meth:`for_command_line` words the fix as the command's
     ``--force`` / ``--out``."""

@@ -19,8 +19,8 @@ __version__ = "0.2.0"
 # (scenes/, engines/, ...) into this namespace (pyproject.toml's package-dir), so the checkout's
 # scripts (``python compare/run_all.py``) run its own code; a wheel has them inside this folder.
 
-_API = ("drop_scene", "hertz", "simulate", "calibrate", "export", "check_model", "run_all", "metrics", "example_model",
-        "DropResult", "Calibration", "CalibrationRangeWarning", "CalibrationTargetWarning", "DropScene", "Head", "Surface", "EngineSettings",
+_API = ("drop_scene", "hertz", "simulate", "calibrate", "drop", "export", "check_model", "run_all", "metrics", "example_model",
+        "DropResult", "DropRecord", "ExportResult", "Calibration", "CalibrationRangeWarning", "CalibrationTargetWarning", "DropScene", "Head", "Surface", "EngineSettings",
         "HeadContact", "check_fall")
 
 

@@ -5,7 +5,8 @@
     ref = hhd.hertz(scene)                            # exact Hertz response (gravity during contact)
     cal = hhd.calibrate(scene, engine="mujoco")       # engine contact tuned to that law at the timestep
     run = cal.simulate(scene)                         # a DropResult: trajectory + metrics
-    rec = hhd.export("mujoco", "9mo", "results/export", heights_m=(0.15, 0.3))
+    rec = hhd.export("mujoco", "9mo", "results/export", heights_m=(0.15, 0.3))   # an ExportResult
+    row = hhd.drop(scene, engine="mujoco")            # a DropRecord: what `drop --json` prints
     chk = hhd.check_model("my_dummy.xml", "9mo", geom="head", out="results/check")
     hc = hhd.HeadContact(model, body="head", subject="11mo")   # your own MuJoCo loop: hc.step(data)
     fall = hhd.check_fall("mimo.xml", "head", "topple:back")    # your own fall, graded in the same model
@@ -20,16 +21,17 @@ from typing import Any, Sequence
 
 from hertz_head_drop import engines
 from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
-from hertz_head_drop.calibration.export import export
+from hertz_head_drop.calibration.exporting import ExportResult, export
 from hertz_head_drop.compare.check_model import check as check_model
+from hertz_head_drop.compare.one_drop import DropRecord, drop
 from hertz_head_drop.compare.pipeline import run as run_all
 from hertz_head_drop.engines import example_model
 from hertz_head_drop.engines.base import Engine, Trajectory, calibration_target_note
 from hertz_head_drop.engines.metrics import metrics
 from hertz_head_drop.scenes import DropScene, EngineSettings, Head, Surface, registry
 
-__all__ = ["drop_scene", "hertz", "simulate", "calibrate", "export", "check_model", "run_all", "metrics", "example_model",
-           "DropResult", "Calibration", "CalibrationRangeWarning", "CalibrationTargetWarning", "DropScene", "Head", "Surface", "EngineSettings", "HeadContact", "check_fall"]
+__all__ = ["drop_scene", "hertz", "simulate", "calibrate", "drop", "export", "check_model", "run_all", "metrics", "example_model",
+           "DropResult", "DropRecord", "ExportResult", "Calibration", "CalibrationRangeWarning", "CalibrationTargetWarning", "DropScene", "Head", "Surface", "EngineSettings", "HeadContact", "check_fall"]
 
 
 def __getattr__(name: str):   # MuJoCo-only names, imported on first use

@@ -1,31 +1,12 @@
-"""Command-line options every tool shares for the head, the surface and drop heights
-(drop.py, export.py, check_model.py), and the scene they describe."""
+"""The scene the shared head, surface and height options describe (drop.py, export.py,
+check_model.py), validated; the options themselves are declared in the command layer
+(``hertz_head_drop/options.py``, the only layer that imports argparse)."""
 from __future__ import annotations
 
-import argparse
 import math
 
 from hertz_head_drop.scenes import registry
 from hertz_head_drop.scenes.scene import DropScene, EngineSettings, Head, SceneError, Surface
-
-
-def add_head_options(ap: argparse.ArgumentParser) -> None:
-    """The head, surface and height options shared by drop.py and export.py."""
-    ap.add_argument("--subject", help="a paper subject or age group, case-insensitive: "
-                    + ", ".join(registry.subject_names()) + " (or give --mass --radius --modulus --poisson)")
-    ap.add_argument("--mass", type=float, help="custom head: mass, kg (refused above "
-                    f"{registry.MAX_PLAUSIBLE_HEAD_MASS_KG:g} kg: usually grams, e.g. 2159 for 2.159)")
-    ap.add_argument("--radius", type=float, help="custom head: radius, m")
-    ap.add_argument("--modulus", type=float, help="custom head: Young's modulus, Pa")
-    ap.add_argument("--poisson", type=float, help="custom head: Poisson ratio, [0, 0.5)")
-    ap.add_argument("--surface", default="aluminium",
-                    help="struck surface, case-insensitive: " + ", ".join(registry.surface_names())
-                    + " (default aluminium); or give --surface-modulus and --surface-poisson")
-    ap.add_argument("--surface-modulus", type=float, help="custom flat surface: Young's modulus, Pa (e.g. foam 1.6e6)")
-    ap.add_argument("--surface-poisson", type=float, help="custom flat surface: Poisson ratio, [0, 0.5)")
-    ap.add_argument("--allow-high", action="store_true",
-                    help=f"accept drop heights above {registry.MAX_PLAUSIBLE_HEIGHT_M:g} m (refused by default: "
-                         "usually a unit slip, e.g. 30 for 0.3)")
 
 
 def custom_surface(a) -> Surface | None:

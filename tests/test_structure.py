@@ -177,7 +177,7 @@ def test_readme_api_example_runs(tmp_path, monkeypatch):
     ref, cal, rec = ns["ref"], ns["cal"], ns["rec"]
     assert ref.metrics["peak_accel_g"] > 0 and cal.params["engine"] == "mujoco"
     assert abs(cal.simulate(ns["scene"]).metrics["peak_accel_g"] / ref.metrics["peak_accel_g"] - 1) < 0.01
-    assert Path(rec["files"]["json"]).is_file() and (tmp_path / "results/check/report.md").is_file()
+    assert Path(rec.files["json"]).is_file() and (tmp_path / "results/check/report.md").is_file()
 
 
 def test_package_docstring_example():
