@@ -10,6 +10,7 @@ dissipative Hunt–Crossley reference ``F = k x^1.5 (1 + alpha xdot)``
 from __future__ import annotations
 
 from hertz_head_drop.engines.hertz.dissipative import FORMULAS
+from hertz_head_drop.scenes import SceneError
 
 
 def add_restitution_args(ap) -> None:
@@ -22,10 +23,10 @@ def add_restitution_args(ap) -> None:
 
 
 def check_restitution_args(a) -> None:
-    """Raise ValueError (one line, value and fix) for a bad --restitution."""
+    """Raise SceneError (a ValueError; one line, value and fix) for a bad --restitution."""
     e = a.restitution
     if e is not None and not (0.0 < e <= 1.0):
-        raise ValueError(f"--restitution {e!r} is out of range; give a coefficient of restitution in (0, 1], "
+        raise SceneError(f"--restitution {e!r} is out of range; give a coefficient of restitution in (0, 1], "
                          "e.g. 0.75 (1 = elastic)")
 
 

@@ -28,6 +28,7 @@ from hertz_head_drop import engines, io  # noqa: E402
 from hertz_head_drop.calibration.restitution_args import (add_restitution_args, check_restitution_args,  # noqa: E402
                                                           dissipation_kwargs)
 from hertz_head_drop.compare.pipeline import run  # noqa: E402
+from hertz_head_drop.errors import HHDError  # noqa: E402
 from hertz_head_drop.scenes import SceneError, registry  # noqa: E402
 
 
@@ -52,18 +53,14 @@ def main(argv=None) -> int:
     try:  # bad names fail here, before any work, with the valid choices
         for e in engine_list or ():
             if e not in ("hertz_eq1", *engines.run_names()):
-                raise ValueError(f"unknown engine {e!r} in --engines; valid: {', '.join(engines.run_names())}")
+                raise SceneError(f"unknown engine {e!r} in --engines; valid: {', '.join(engines.run_names())}")
         for x in subjects or ():
             registry.canonical_subject(x)
         if args.workers is not None and args.workers < 1:
-            raise ValueError(f"--workers {args.workers}; use --workers >= 1")
+            raise SceneError(f"--workers {args.workers}; use --workers >= 1")
         check_restitution_args(args)
-    except (ValueError, SceneError) as e:
-        print(f"run_all: error: {e}", file=sys.stderr)
-        return 2
-    try:
         out = io.check_writable(args.out)
-    except io.OutputNotWritable as e:
+    except HHDError as e:
         print(f"run_all: error: {e}", file=sys.stderr)
         return 2
     diss = dissipation_kwargs(args)

@@ -71,7 +71,7 @@ EXPECTED = {  # what: (error, message as docs/commands.md shows it; <tmp> is the
     'head mass in grams on the command line':
         ('exit 2', 'error: --mass 2159 kg is above the plausible limit of 50 kg for a head (masses are in kg: 2159 g is --mass 2.159)'),
     'negative mass to the Hertz solution':
-        ('ValueError', 'hertz: mass_kg must be finite and > 0, got [-1.0]'),
+        ('SceneError', 'hertz: mass_kg must be finite and > 0, got [-1.0]'),
     'unknown subject':
         ('SceneError', "unknown subject '7mo'; valid subjects: aprica, neonate, P03M, P05F, P06M, P07M, P08M, P13F, P12M, P14M, P15F, 5mo, 6mo, 9mo, 11mo"),
     'unknown surface':
@@ -139,7 +139,7 @@ EXPECTED = {  # what: (error, message as docs/commands.md shows it; <tmp> is the
     'output directory not writable (check_model)':
         ('exit 2', "check_model: output directory '/proc/nope' is not writable (No such file or directory); choose another with --out DIR"),
     'empty sweep':
-        ('ValueError', 'sweep: n = 0 drops; use n >= 1'),
+        ('SweepError', 'sweep: n = 0 drops; use n >= 1'),
 }
 
 
@@ -159,6 +159,27 @@ def test_bad_input_gives_the_expected_error(case, tmp_path):
     assert bad_inputs._clean(msg, tmp_path) == want_msg
     if stderr is not None:      # a command: one line on stderr, nothing before it (no traceback, no warning)
         assert stderr.endswith("\n") and stderr.count("\n") == 1 and stderr.strip() == msg, repr(stderr)
+
+
+# the one API case whose error is still a plain builtin: engines.get_engine's unknown name is raised
+# in engines/__init__.py (the lead's file); it is to become an HHDError (a SceneError, as an unknown
+# subject is), and this list then empties
+NOT_YET_HHD = {"unknown engine"}
+
+
+@pytest.mark.parametrize("case", [c for c in bad_inputs.CASES if not c.expect.startswith("exit ")],
+                         ids=lambda c: f"{c.area}:{c.what}")
+def test_every_api_bad_input_raises_an_hhd_error(case, tmp_path):
+    """Rule 8 (issue 24): a user's bad input raises an HHDError (which the commands catch, one line,
+    exit 2), keeping its builtin base (ValueError, RuntimeError, ...) for code that catches that.
+    On main, hertz.peaks(m=-1) and sweep.population(0) raised plain ValueErrors."""
+    from hertz_head_drop.errors import HHDError
+    if "opensim" in (case.given + case.what).lower():
+        require("opensim")
+    with pytest.raises(Exception) as e:
+        case.call(tmp_path)
+    assert isinstance(e.value, HHDError) != (case.what in NOT_YET_HHD), (case.what, type(e.value).__mro__)
+    assert isinstance(e.value, (ValueError, RuntimeError, OSError)), type(e.value).__mro__
 
 
 def _readme_rows():

@@ -4,7 +4,7 @@ import math
 import pandas as pd
 import pytest
 
-from hertz_head_drop.compare import bench, sweep
+from hertz_head_drop.compare import benchmark as bench, sweep
 
 
 def test_euler_at_1e6_converges_to_the_exact_reference():

@@ -189,8 +189,8 @@ def test_package_docstring_example():
 # Rule 7 (docs/architecture.md): the default timestep has one home, scenes/defaults.py. These
 # files still write the number out (they are being edited by issues 23 and 25); the list may
 # only shrink: a new 1e-4 timestep literal anywhere else fails here.
-TIMESTEP_LITERALS_LEFT = {"calibration/export.py": 2, "compare/check_model.py": 1, "compare/drop.py": 1,
-                          "compare/sweep.py": 3, "engines/mujoco/export.py": 1}
+TIMESTEP_LITERALS_LEFT = {"compare/check_model.py": 1,
+                          "engines/mujoco/export.py": 1}
 
 
 def test_the_default_timestep_has_one_home():

@@ -34,7 +34,7 @@ import numpy as np
 from scipy import integrate, optimize
 
 from hertz_head_drop.engines.base import Trajectory
-from hertz_head_drop.scenes import DropScene
+from hertz_head_drop.scenes import DropScene, SceneError
 
 FORMULAS = ("exact", "hunt_crossley", "lankarani_nikravesh", "flores")
 RTOL = 1e-12
@@ -45,9 +45,9 @@ def _check_e(e: float) -> float:
     try:
         e = float(e)
     except (TypeError, ValueError):
-        raise ValueError(f"restitution {e!r} is not a number; give a coefficient of restitution in (0, 1]") from None
+        raise SceneError(f"restitution {e!r} is not a number; give a coefficient of restitution in (0, 1]") from None
     if not (0.0 < e <= 1.0):
-        raise ValueError(f"restitution {e!r} is out of range; give a coefficient of restitution in (0, 1] "
+        raise SceneError(f"restitution {e!r} is out of range; give a coefficient of restitution in (0, 1] "
                          "(1 = elastic, the Aprica head is about 0.75)")
     return e
 
@@ -61,7 +61,7 @@ def published_alpha(e: float, v0_mps: float, formula: str) -> float:
         return 0.75 * (1.0 - e * e) / v0
     if formula == "flores":
         return 1.6 * (1.0 - e) / (e * v0)
-    raise ValueError(f"damping formula {formula!r} has no closed form; valid: {', '.join(FORMULAS[1:])} "
+    raise SceneError(f"damping formula {formula!r} has no closed form; valid: {', '.join(FORMULAS[1:])} "
                      "(or 'exact', solved by exact_alpha)")
 
 
@@ -112,11 +112,11 @@ class DissipativeImpact:
 def _check(m, k, v0, alpha, g):
     for name, val in (("mass_kg", m), ("stiffness_N_per_m1p5", k), ("v0_mps", v0)):
         if not (math.isfinite(val) and val > 0):
-            raise ValueError(f"hertz: {name} must be finite and > 0, got {val!r}")
+            raise SceneError(f"hertz: {name} must be finite and > 0, got {val!r}")
     if not (math.isfinite(alpha) and alpha >= 0):
-        raise ValueError(f"hertz: damping alpha_s_per_m must be finite and >= 0, got {alpha!r}")
+        raise SceneError(f"hertz: damping alpha_s_per_m must be finite and >= 0, got {alpha!r}")
     if not (math.isfinite(g) and g >= 0):
-        raise ValueError(f"hertz: gravity during contact must be finite and >= 0, got {g!r}")
+        raise SceneError(f"hertz: gravity during contact must be finite and >= 0, got {g!r}")
 
 
 @lru_cache(maxsize=2048)
@@ -195,7 +195,7 @@ def exact_alpha(m: float, k: float, v0: float, e: float, g: float = 9.81) -> flo
     e_el = restitution_of(m, k, v0, 0.0, g)
     if e >= e_el:
         if e - e_el > 1e-9:
-            raise ValueError(f"restitution {e} exceeds the elastic law's {e_el:.9f}")
+            raise SceneError(f"restitution {e} exceeds the elastic law's {e_el:.9f}")
         return 0.0
 
     def f(a):
@@ -212,7 +212,7 @@ def exact_alpha(m: float, k: float, v0: float, e: float, g: float = 9.81) -> flo
 def alpha_for(m: float, k: float, v0: float, e: float, formula: str = "exact", g: float = 9.81) -> float:
     """alpha (s/m) for a requested restitution by ``formula`` (one of :data:`FORMULAS`)."""
     if formula not in FORMULAS:
-        raise ValueError(f"damping formula {formula!r} is unknown; valid: {', '.join(FORMULAS)}")
+        raise SceneError(f"damping formula {formula!r} is unknown; valid: {', '.join(FORMULAS)}")
     if formula == "exact":
         return exact_alpha(float(m), float(k), float(v0), _check_e(e), float(g))
     return published_alpha(e, v0, formula)
@@ -232,9 +232,9 @@ class DissipativeHertzEngine:
     def __init__(self, restitution: float | None = None, damping_formula: str = "exact",
                  contact_gravity: bool = True, n_samples: int = 2001, alpha_s_per_m: float | None = None):
         if (restitution is None) == (alpha_s_per_m is None):
-            raise ValueError("DissipativeHertzEngine: give exactly one of restitution or alpha_s_per_m")
+            raise SceneError("DissipativeHertzEngine: give exactly one of restitution or alpha_s_per_m")
         if damping_formula not in FORMULAS:
-            raise ValueError(f"damping formula {damping_formula!r} is unknown; valid: {', '.join(FORMULAS)}")
+            raise SceneError(f"damping formula {damping_formula!r} is unknown; valid: {', '.join(FORMULAS)}")
         self.restitution = None if restitution is None else _check_e(restitution)
         self.damping_formula = damping_formula if alpha_s_per_m is None else "given"
         self.alpha_given = alpha_s_per_m

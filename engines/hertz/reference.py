@@ -31,7 +31,7 @@ import numpy as np
 from scipy import integrate, optimize, special
 
 from hertz_head_drop.engines.base import Trajectory
-from hertz_head_drop.scenes import DropScene
+from hertz_head_drop.scenes import DropScene, SceneError
 
 _A, _B = 0.4, 0.5
 BETA_COMPLETE = float(special.beta(_A, _B))  # B(2/5, 1/2) = 3.6790...
@@ -65,7 +65,7 @@ def _check_inputs(m, k, v0):
     for name, arr in (("mass_kg", m), ("stiffness_N_per_m1p5", k), ("v0_mps", v0)):
         bad = ~(np.isfinite(arr) & (arr > 0))
         if np.any(bad):
-            raise ValueError(f"hertz: {name} must be finite and > 0, got {arr[bad].ravel()[:3].tolist()}")
+            raise SceneError(f"hertz: {name} must be finite and > 0, got {arr[bad].ravel()[:3].tolist()}")
     return m, k, v0
 
 
