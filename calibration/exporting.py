@@ -152,16 +152,11 @@ def api_call(engine, subject, out_dir, **kw) -> str:
     return f"hertz_head_drop.export({args}) (API)"
 
 
-def _scenes(subject, heights_m, timestep_s: float, engine: str) -> list[DropScene]:
-    """One scene per height; a contact tuned where the pulse is not resolved would be a timestep artefact."""
-    from hertz_head_drop.engines.base import require_resolution
-    scenes = []
-    for h in heights_m:
-        sc = (subject.with_(height_m=float(h), contact_velocity_mps=None) if isinstance(subject, DropScene)
-              else registry.drop(subject, "aluminium", float(h)))
-        require_resolution(sc.with_settings(timestep_s=float(timestep_s)), f"export {engine}")
-        scenes.append(sc)
-    return scenes
+def _scene_at(subject, height_m: float) -> DropScene:
+    """``subject`` (a DropScene, or a registry name on aluminium) dropped from ``height_m`` (m)."""
+    if isinstance(subject, DropScene):
+        return subject.with_(height_m=float(height_m), contact_velocity_mps=None)
+    return registry.drop(subject, "aluminium", float(height_m))
 
 
 def strain_notes(heights_m, scene) -> list[str]:
@@ -196,6 +191,7 @@ def export(engine: str, subject, out_dir, timestep_s: float = DEFAULT_TIMESTEP_S
     ``poisson`` and ``allow_high``; ``subject`` is then the protocol's subject or None); the JSON
     gains ``protocol``."""
     from hertz_head_drop import engines, io
+    from hertz_head_drop.engines.base import require_resolution
     from hertz_head_drop.engines.hertz.dissipative import DampingFormulaWarning, formula_note
     if argv is None:
         argv = [api_call(engine, subject, out_dir, timestep_s=None if timestep_s == DEFAULT_TIMESTEP_S else timestep_s,
@@ -207,19 +203,18 @@ def export(engine: str, subject, out_dir, timestep_s: float = DEFAULT_TIMESTEP_S
         if mass_kg is None:
             raise SceneError(f"export: protocol={protocol!r} needs mass_kg (the head's mass, kg)")
         subject, heights_m, proto = protocol_scene(protocol, mass_kg, subject if isinstance(subject, str) else None,
-                                                   radius_m, poisson, timestep_s, allow_high, "--protocol heights")
+                                                   radius_m, poisson, timestep_s, allow_high)
     heights_m = list(DEFAULT_HEIGHTS_M if heights_m is None else heights_m)
     diss = {} if restitution is None or restitution == 1.0 else {"restitution": float(restitution),
                                                                  "damping_formula": damping_formula}
-    if diss:   # a published closed form: the contact is tuned to another e than the one asked
-        sc = [subject.with_(height_m=float(h), contact_velocity_mps=None) if isinstance(subject, DropScene)
-              else registry.drop(subject, "aluminium", float(h)) for h in heights_m]
-        note = formula_note(sc, restitution, damping_formula, fix=formula_fix)
-        if note and on_warning is not None:
-            on_warning(note)
-        elif note:
-            warnings.warn(note, DampingFormulaWarning, stacklevel=2)
-    scenes = _scenes(subject, heights_m, timestep_s, engine)
+    scenes = [_scene_at(subject, h) for h in heights_m]
+    note = formula_note(scenes, restitution, damping_formula, fix=formula_fix) if diss else None
+    if note and on_warning is not None:   # a published closed form: tuned to another e than the one asked
+        on_warning(note)
+    elif note:
+        warnings.warn(note, DampingFormulaWarning, stacklevel=2)
+    for sc in scenes:   # a contact tuned where the pulse is not resolved would be a timestep artefact
+        require_resolution(sc.with_settings(timestep_s=float(timestep_s)), f"export {engine}")
     rec = engines.backend(engine).export(subject, timestep_s, heights_m, out_dir, max_evaluations=max_evaluations,
                                          force=force, argv=argv, **diss)
     if proto is not None:   # the JSON says which protocol and corridor the k is for

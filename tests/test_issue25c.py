@@ -141,3 +141,28 @@ def test_no_shipped_data_file_cites_a_machine_path():
     bad = {f.name: m for f in files for m in ABSOLUTE_PATH.findall(f.read_text())}
     assert not bad, bad
     assert ABSOLUTE_PATH.search("source text `/work/shared/paper/x.md`")   # the pattern finds main's citation
+
+
+# --- rule 5 (issue 24): only the command layer imports argparse, and a command is thin ---------------
+COMMANDS = ("compare/drop.py", "compare/run_all.py", "compare/check_model.py", "compare/sweep.py", "compare/bench.py",
+            "compare/bad_inputs.py", "calibration/export.py", "hertz_head_drop/cli.py", "hertz_head_drop/options.py")
+
+
+def test_only_the_command_layer_imports_argparse():
+    """On main scenes/options.py (the lowest layer) imported argparse."""
+    import ast
+    found = []
+    for folder in ("scenes", "engines", "calibration", "compare", "hertz_head_drop", "data"):
+        for f in sorted((ROOT / folder).rglob("*.py")):
+            for node in ast.walk(ast.parse(f.read_text())):
+                names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                         else [node.module] if isinstance(node, ast.ImportFrom) and node.module else [])
+                if "argparse" in names:
+                    found.append(str(f.relative_to(ROOT)))
+    assert found and set(found) <= set(COMMANDS), sorted(set(found) - set(COMMANDS))
+
+
+@pytest.mark.parametrize("command", [c for c in COMMANDS if c not in ("compare/check_model.py",)])
+def test_a_command_module_is_under_100_lines(command):
+    """Rule 5: parse, one API call, print (check_model is another helper's, and not there yet)."""
+    assert len((ROOT / command).read_text().splitlines()) < 100, command
