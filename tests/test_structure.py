@@ -177,7 +177,7 @@ def test_readme_api_example_runs(tmp_path, monkeypatch):
     ref, cal, rec = ns["ref"], ns["cal"], ns["rec"]
     assert ref.metrics["peak_accel_g"] > 0 and cal.params["engine"] == "mujoco"
     assert abs(cal.simulate(ns["scene"]).metrics["peak_accel_g"] / ref.metrics["peak_accel_g"] - 1) < 0.01
-    assert Path(rec["files"]["json"]).is_file() and (tmp_path / "results/check/report.md").is_file()
+    assert Path(rec.files["json"]).is_file() and (tmp_path / "results/check/report.md").is_file()
 
 
 def test_package_docstring_example():
@@ -189,8 +189,7 @@ def test_package_docstring_example():
 # Rule 7 (docs/architecture.md): the default timestep has one home, scenes/defaults.py. These
 # files still write the number out (they are being edited by issues 23 and 25); the list may
 # only shrink: a new 1e-4 timestep literal anywhere else fails here.
-TIMESTEP_LITERALS_LEFT = {"calibration/export.py": 2, "compare/check_model.py": 1, "compare/drop.py": 1,
-                          "compare/sweep.py": 3}
+TIMESTEP_LITERALS_LEFT = {"compare/check_model.py": 1}
 
 
 def test_the_default_timestep_has_one_home():
