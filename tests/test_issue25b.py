@@ -64,7 +64,7 @@ def hertz_report(tmp_path_factory):
 
 
 def test_params_table_cells_hold_no_raw_records_or_timings():
-    from hertz_head_drop.compare.engine_runs import params_md
+    from hertz_head_drop.compare.sections.engine_parameters import params_md
     achieved = [{"height_m": h, "opensim": {"peak_accel_g": 119.30969349762469},
                  "hertz": {"peak_accel_g": 119.30962670721486}, "peak_accel_err_pct": 5.598e-05}
                 for h in (0.15, 0.3, 0.6, 1.0, 2.0)]

@@ -24,7 +24,7 @@ import math
 import tempfile
 from pathlib import Path
 
-from hertz_head_drop.compare.sections import Section
+from hertz_head_drop.compare.sections import worker_section
 from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 
 SUBJECT = "11mo"
@@ -167,5 +167,5 @@ def glance(res: dict) -> list[str]:
     return L + [""]
 
 
-SECTION = Section("whole_body_falls", "Whole-body falls", (CSV, FIGURE), compute, write, markdown, glance,
-                  engine="mujoco")
+SECTION = worker_section("whole_body_falls", "Whole-body falls", (CSV, FIGURE), compute, write, markdown, glance,
+                         report_order=50, run_order=90, engine="mujoco", job_cost_s=25.0)
