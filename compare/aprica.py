@@ -26,7 +26,9 @@ from hertz_head_drop.scenes import G_MPS2, registry
 QUANTITIES = ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "restitution")
 
 
-def _test_values() -> dict[str, float]:
+def test_values() -> dict[str, float]:
+    """The Aprica test's peak (g), pulse width (ms), compression (mm) (Table 2) and restitution
+    (Results 1.a): the one reader of the dummy's test values."""
     ap = load("aprica_dummy")
     sel = ap[(ap.kind == "test") & (ap.case == "base")]
     return {q: float(sel[sel.quantity == q].value.iloc[0]) for q in QUANTITIES}
@@ -59,7 +61,7 @@ def table() -> pd.DataFrame:
     """Rows: elastic Hertz, Hunt–Crossley at the test's e (each formula), the k-alpha fit, the test."""
     sc = registry.drop("aprica", "steel", registry.APRICA_HEIGHT_M)
     m, k, v0, g = sc.mass_kg, sc.stiffness_N_per_m1p5, sc.v0_mps, sc.gravity_mps2
-    test = _test_values()
+    test = test_values()
     el = peaks_gravity(m, k, v0, g)
     rows = [{"model": "elastic Hertz (paper k)", "stiffness_N_per_m1p5": k, "damping_alpha_s_per_m": 0.0,
              "peak_accel_g": float(el.peak_accel_mps2) / G_MPS2, "pulse_width_ms": float(el.pulse_width_s) * 1e3,

@@ -18,7 +18,7 @@ import pandas as pd
 from hertz_head_drop import engines, io
 from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 from hertz_head_drop.engines.metrics import curve_rms_pct, metrics
-from hertz_head_drop.compare.reproduce import scenario_for, load
+from hertz_head_drop.compare.reproduce import infant_tests, load, scenario_for
 from hertz_head_drop.engines.hertz import HertzEngine
 from hertz_head_drop.engines.hertz.fast import scene_metrics
 from hertz_head_drop.scenes import G_MPS2, registry
@@ -62,8 +62,7 @@ def _test_refs() -> dict:
     ``test (Table 2)`` for the Aprica dummy and ``li2013_fe (Table 11)`` for Li et al.'s FE
     values on concrete and hard foam (no SD).
     """
-    inf = load("infant_drop_tests")
-    inf = inf[inf.kind == "test"]
+    inf = infant_tests()
     out: dict = defaultdict(lambda: defaultdict(list))
     for _, r in inf.iterrows():
         scen = f"{registry.canonical_subject(r.subject)}_aluminium_{round(r.height_m * 100):d}cm"

@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 from hertz_head_drop import io
-from hertz_head_drop.compare.reproduce import load
+from hertz_head_drop.compare.reproduce import infant_tests
 from hertz_head_drop.engines.hertz.fast import hertz_metrics
 from hertz_head_drop.scenes import G_MPS2, registry
 
@@ -67,8 +67,8 @@ def draws(group: str, n: int = N_DRAWS, seed: int = SEED) -> Draws:
 
 
 def _test_corridors() -> pd.DataFrame:
-    d = load("infant_drop_tests")
-    t = d[(d.kind == "test") & d.sd.notna()].copy()
+    d = infant_tests()
+    t = d[d.sd.notna()].copy()
     t["grp"] = t.group
     return t
 

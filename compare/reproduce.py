@@ -15,12 +15,19 @@ from hertz_head_drop.engines.metrics import metrics
 from hertz_head_drop.engines.hertz import HertzEngine
 from hertz_head_drop.scenes import registry
 
-DATA = registry.DATA_DIR
 QUANTITIES = ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "peak_force_N", "time_to_peak_ms")
 
 
 def load(name: str) -> pd.DataFrame:
-    return pd.read_csv(DATA / f"{name}.csv")
+    """The one reader of the paper's tables: ``data/<name>.csv`` (``registry.data_file``)."""
+    return pd.read_csv(registry.data_file(f"{name}.csv"))
+
+
+def infant_tests() -> pd.DataFrame:
+    """The infant drop tests' own values (``kind == "test"``: mean, SD, per table and direction) of
+    ``data/infant_drop_tests.csv``, the one source of the test corridors (Tables 5-9, 12-15)."""
+    d = load("infant_drop_tests")
+    return d[d.kind == "test"]
 
 
 @lru_cache(maxsize=None)

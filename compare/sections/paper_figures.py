@@ -13,6 +13,7 @@ import pandas as pd  # noqa: E402
 
 from hertz_head_drop import io  # noqa: E402
 from hertz_head_drop.calibration import paper_model  # noqa: E402
+from hertz_head_drop.compare.aprica import test_values  # noqa: E402
 from hertz_head_drop.compare.report import ENGINE_COLOURS, legend_below, legend_right, subject_age_label  # noqa: E402
 from hertz_head_drop.compare.sections import Section  # noqa: E402
 from hertz_head_drop.engines.hertz import HertzEngine  # noqa: E402
@@ -22,17 +23,10 @@ FIGURES = ("figures/aprica_history.png", "figures/age_properties.png", "figures/
            "figures/infant_corridors.png", "figures/drops_2m.png")
 
 
-def _aprica_test(quantity: str) -> float:
-    """The Aprica dummy's test mean of one quantity (Table 2, data/aprica_dummy.csv)."""
-    from hertz_head_drop.compare.reproduce import load
-    ap = load("aprica_dummy")
-    r = ap[(ap.table == "Table 2") & (ap.case == "base") & (ap.kind == "test") & (ap.quantity == quantity)]
-    return float(r.value.iloc[0])
-
-
 def fig_aprica_history(out_dir):
     s = registry.scenario("aprica_steel_base")
-    peak_g, pulse_ms, comp_mm = (_aprica_test(q) for q in ("peak_accel_g", "pulse_width_ms", "max_compression_mm"))
+    test = test_values()
+    peak_g, pulse_ms, comp_mm = (test[q] for q in ("peak_accel_g", "pulse_width_ms", "max_compression_mm"))
     fig, axs = plt.subplots(1, 3, figsize=(13, 3.6))
     for eng, style in ((HertzEngine(contact_gravity=False), "--"), (HertzEngine(contact_gravity=True), "-")):
         tr = eng.simulate(s)
