@@ -104,6 +104,15 @@ def dissipation(restitution: float | None = None, damping_formula: str = "exact"
     return {"restitution": float(restitution), "damping_formula": str(damping_formula)}
 
 
+def calibration_groups(scenes) -> dict:
+    """The scenes grouped by their Hertz law: (head, surface, k, mass) -> scenes, in order. One
+    calibration per group (:func:`run_engine`)."""
+    groups: dict = defaultdict(list)
+    for s in scenes:
+        groups[(s.head.name, s.surface.name, round(s.stiffness_N_per_m1p5, 6), s.head.mass_kg)].append(s)
+    return groups
+
+
 def run_engine(name: str, quick: bool = False, subjects=None, timestep_s: float = TIMESTEP_S,
                progress: Callable[[str], None] = lambda m: None, restitution: float | None = None,
                damping_formula: str = "exact") -> dict:
@@ -120,9 +129,7 @@ def run_engine(name: str, quick: bool = False, subjects=None, timestep_s: float 
     diss = dissipation(restitution, damping_formula)
     metric_names = METRICS + (("rebound_velocity_ratio",) if diss else ())
     scen = [s.with_settings(timestep_s=timestep_s) for s in select_scenarios(quick, subjects)]
-    groups: dict = defaultdict(list)
-    for s in scen:
-        groups[(s.head.name, s.surface.name, round(s.stiffness_N_per_m1p5, 6), s.head.mass_kg)].append(s)
+    groups = calibration_groups(scen)
     refs = _test_refs()
     rows, failures, params, traces = [], [], [], {}
     hertz = HertzEngine(contact_gravity=True, **diss)

@@ -122,6 +122,30 @@ def report() -> TargetsReport:
     return TargetsReport(csv={"targets_pybullet.csv": df}, blocks=blocks)
 
 
+def pasted_urdf(groups, timestep_s: float = DEFAULT_TIMESTEP_S) -> list[dict]:
+    """What a user who pastes the exported URDF gets, per calibration group (the scenes of one head
+    and surface, over its heights): the one constant contactStiffness the export writes into the
+    URDF (``engines.pybullet.export.export``: ``fit.calibrate`` by least squares on a(t) over those
+    heights, contactDamping 0, lateral friction 0.5), simulated at every height of the group.
+    Returns one record per scene: ``case``, ``group``, ``contactStiffness`` (N/m), ``contactDamping``
+    (N s/m), ``heights_m`` and ``trajectory`` (the engine's :class:`Trajectory`)."""
+    from hertz_head_drop.engines.pybullet.drop import PybulletEngine
+    out = []
+    for scenes in groups:
+        base = scenes[0]
+        hs = pf.scene_heights(scenes)
+        cal = pf.calibrate(base, heights_m=hs, timestep_s=timestep_s, criterion="curve_lsq")
+        K, C = cal.params["contactStiffness"], cal.params["contactDamping"]
+        eng = PybulletEngine(contact_stiffness=K, contact_damping=C)
+        try:
+            for s in scenes:
+                out.append({"case": s.name, "group": f"{base.head.name}/{base.surface.name}", "contactStiffness": K,
+                            "contactDamping": C, "heights_m": list(hs), "trajectory": eng.simulate(s)})
+        finally:
+            eng.close()
+    return out
+
+
 if __name__ == "__main__":  # pragma: no cover
     t0 = time.perf_counter()
     subjects = tuple(sys.argv[1:]) or ("aprica", "neonate", "P12M", "P14M", "P15F")
