@@ -15,6 +15,7 @@ prints the table and a pass/fail summary.
 """
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 
 from hertz_head_drop.engines.base import TargetsReport
@@ -114,6 +115,44 @@ def report() -> TargetsReport:
               "the errors are not monotonic in dt and a sampled peak can land within 1 % by chance; "
               "treat timesteps above pulse/20 as unsupported even where this table passes them."]
     return TargetsReport(csv={"targets_mujoco.csv": df.astype({"solref": str, "solimp": str})}, blocks=blocks)
+
+
+def default_contact() -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """MuJoCo's own default geom contact, (solref, solimp), read from a fresh ``MjSpec`` (MuJoCo
+    documents solref (0.02, 1) and solimp (0.9, 0.95, 0.001, 0.5, 2))."""
+    import mujoco
+    d = mujoco.MjSpec().default
+    d = d() if callable(d) else d
+    return tuple(float(v) for v in d.geom.solref), tuple(float(v) for v in d.geom.solimp)
+
+
+DEFAULT_CONTACT_DURATION_S = 0.15   # seven times its time constant 0.02 s: the impact and its settling
+
+
+def default_contact_states(scene, duration_s: float = DEFAULT_CONTACT_DURATION_S) -> dict:
+    """The drop scene with MuJoCo's default contact, stepped for ``duration_s`` (from the start,
+    1 mm above the plane, touching down at v0): per-step arrays ``t_s`` (from touchdown), ``x_m``
+    (penetration), ``v_mps`` (compression rate) and ``force_N`` (the touch sensor: normal contact
+    force), plus ``solref``/``solimp``. States only; the caller analyses them (the default contact
+    is critically damped, dampratio 1, and may never let the head go: no rebound)."""
+    import mujoco
+    from hertz_head_drop.engines.mujoco.drop import MujocoEngine
+    solref, solimp = default_contact()
+    eng = MujocoEngine(solref=solref, solimp=solimp)
+    model = eng.build(scene, solref, solimp)
+    data = mujoco.MjData(model)
+    mujoco.mj_setState(model, data, eng.initial_state(model, scene, data), mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    n = int(round(duration_s / model.opt.timestep))
+    R = scene.head.radius_m
+    x, v, f = np.empty(n + 1), np.empty(n + 1), np.empty(n + 1)
+    for i in range(n + 1):
+        mujoco.mj_forward(model, data)     # the sensor at this state, as the engine pairs them
+        x[i], v[i], f[i] = R - data.qpos[2], -data.qvel[2], data.sensordata[0]
+        mujoco.mj_step(model, data)
+    t = np.arange(n + 1) * model.opt.timestep
+    i1 = int(np.argmax(x > 0))
+    t_c = t[i1 - 1] + (t[i1] - t[i1 - 1]) * (0 - x[i1 - 1]) / (x[i1] - x[i1 - 1])
+    return {"t_s": t - t_c, "x_m": x, "v_mps": v, "force_N": f, "solref": solref, "solimp": solimp}
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -24,6 +24,7 @@ import sys
 import time
 from typing import Sequence
 
+import numpy as np
 import pandas as pd
 
 from hertz_head_drop.engines.base import TargetsReport
@@ -144,6 +145,40 @@ def pasted_urdf(groups, timestep_s: float = DEFAULT_TIMESTEP_S) -> list[dict]:
         finally:
             eng.close()
     return out
+
+
+DEFAULT_CONTACT_DURATION_S = 0.01   # a rigid constraint stops the head within a few steps
+
+
+def default_contact_states(scene, duration_s: float = DEFAULT_CONTACT_DURATION_S) -> dict:
+    """The head dropped with PyBullet's default contact (no contactStiffness/contactDamping, the
+    default restitution 0, contactSlop and solver: a rigid constraint), from touchdown at v0, at
+    the scene's timestep, for ``duration_s``. Per-step arrays ``t_s``, ``x_m`` (penetration),
+    ``v_mps`` (compression rate) and ``force_N`` = m (dv/dt + g), the contact force from the
+    velocity change of each step, assigned to the state after it (as ``PybulletEngine`` measures).
+    States only; the caller analyses them."""
+    from hertz_head_drop.engines.pybullet.quiet import import_pybullet
+    p = import_pybullet()
+    cid = p.connect(p.DIRECT)
+    try:
+        R, m, dt, g = scene.head.radius_m, scene.mass_kg, float(scene.settings.timestep_s), scene.gravity_mps2
+        p.setGravity(0, 0, -g, physicsClientId=cid)
+        p.setTimeStep(dt, physicsClientId=cid)
+        p.createMultiBody(0, p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid), physicsClientId=cid)
+        head = p.createMultiBody(m, p.createCollisionShape(p.GEOM_SPHERE, radius=R, physicsClientId=cid),
+                                 basePosition=[0, 0, R], physicsClientId=cid)
+        p.resetBaseVelocity(head, [0, 0, -scene.v0_mps], [0, 0, 0], physicsClientId=cid)
+        n = int(round(duration_s / dt))
+        z, vz = np.empty(n + 1), np.empty(n + 1)
+        z[0], vz[0] = R, -scene.v0_mps
+        for i in range(n):
+            p.stepSimulation(physicsClientId=cid)
+            z[i + 1] = p.getBasePositionAndOrientation(head, physicsClientId=cid)[0][2]
+            vz[i + 1] = p.getBaseVelocity(head, physicsClientId=cid)[0][2]
+    finally:
+        p.disconnect(cid)
+    f = np.concatenate([[0.0], m * (np.diff(vz) / dt + g)])
+    return {"t_s": np.arange(n + 1) * dt, "x_m": R - z, "v_mps": -vz, "force_N": f}
 
 
 if __name__ == "__main__":  # pragma: no cover
