@@ -18,7 +18,7 @@ import pandas as pd
 from hertz_head_drop import engines, io
 from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
 from hertz_head_drop.engines.metrics import curve_rms_pct, metrics
-from hertz_head_drop.compare.reproduce import scenario_for, load
+from hertz_head_drop.compare.reproduce import infant_tests, load, scenario_for
 from hertz_head_drop.engines.hertz import HertzEngine
 from hertz_head_drop.engines.hertz.fast import scene_metrics
 from hertz_head_drop.scenes import G_MPS2, registry
@@ -62,8 +62,7 @@ def _test_refs() -> dict:
     ``test (Table 2)`` for the Aprica dummy and ``li2013_fe (Table 11)`` for Li et al.'s FE
     values on concrete and hard foam (no SD).
     """
-    inf = load("infant_drop_tests")
-    inf = inf[inf.kind == "test"]
+    inf = infant_tests()
     out: dict = defaultdict(lambda: defaultdict(list))
     for _, r in inf.iterrows():
         scen = f"{registry.canonical_subject(r.subject)}_aluminium_{round(r.height_m * 100):d}cm"
@@ -105,6 +104,15 @@ def dissipation(restitution: float | None = None, damping_formula: str = "exact"
     return {"restitution": float(restitution), "damping_formula": str(damping_formula)}
 
 
+def calibration_groups(scenes) -> dict:
+    """The scenes grouped by their Hertz law: (head, surface, k, mass) -> scenes, in order. One
+    calibration per group (:func:`run_engine`)."""
+    groups: dict = defaultdict(list)
+    for s in scenes:
+        groups[(s.head.name, s.surface.name, round(s.stiffness_N_per_m1p5, 6), s.head.mass_kg)].append(s)
+    return groups
+
+
 def run_engine(name: str, quick: bool = False, subjects=None, timestep_s: float = TIMESTEP_S,
                progress: Callable[[str], None] = lambda m: None, restitution: float | None = None,
                damping_formula: str = "exact") -> dict:
@@ -121,9 +129,7 @@ def run_engine(name: str, quick: bool = False, subjects=None, timestep_s: float 
     diss = dissipation(restitution, damping_formula)
     metric_names = METRICS + (("rebound_velocity_ratio",) if diss else ())
     scen = [s.with_settings(timestep_s=timestep_s) for s in select_scenarios(quick, subjects)]
-    groups: dict = defaultdict(list)
-    for s in scen:
-        groups[(s.head.name, s.surface.name, round(s.stiffness_N_per_m1p5, 6), s.head.mass_kg)].append(s)
+    groups = calibration_groups(scen)
     refs = _test_refs()
     rows, failures, params, traces = [], [], [], {}
     hertz = HertzEngine(contact_gravity=True, **diss)
@@ -165,162 +171,6 @@ def run_engine(name: str, quick: bool = False, subjects=None, timestep_s: float 
                                  "reference_kind": label, "diff_pct": (m[q] / mean - 1) * 100,
                                  "in_corridor": in_corridor(m[q], mean, sd), "group": p["group"]})
     return {"rows": pd.DataFrame(rows), "failures": failures, "params": params, "traces": traces}
-
-
-GLANCE_METRICS = ("peak_accel_g", "pulse_width_ms")
-_TEST_TABLES = ("Table 2", "Table 5", "Table 6", "Table 7", "Table 8", "Table 9")  # all-direction test means
-
-
-def _age_group(subject: str) -> str:
-    try:
-        g = registry.subject_record(subject)["group"]
-    except Exception:  # a scenario the registry does not hold
-        return "other"
-    return g or subject
-
-
-def _signed_worst(s: pd.Series) -> float:
-    """The value of largest magnitude, with its sign."""
-    s = s.dropna()
-    return float(s.loc[s.abs().idxmax()]) if len(s) else float("nan")
-
-
-def _test_departures(rep, eng_df) -> pd.DataFrame:
-    """(engine, group, metric, dep_pct, in_corridor) for every all-direction test mean of
-    Tables 2 and 5-9: Hertz (gravity on) from the reproduction, each engine from its rows."""
-    parts = []
-    if rep is not None:
-        t = rep[(rep.test_kind == "test") & (rep.direction == "all") & rep.table.isin(_TEST_TABLES)
-                & rep.quantity.isin(GLANCE_METRICS)].drop_duplicates(["scenario", "quantity"])
-        parts.append(pd.DataFrame({"engine": "hertz", "group": t.subject.map(_age_group), "metric": t.quantity,
-                                   "dep_pct": t.gravity_vs_test_pct,
-                                   "in_corridor": t.in_corridor_gravity.where(t.test_sd.notna()), "table": t.table}))
-    if eng_df is not None and len(eng_df):
-        pat = "|".join(rf"^test \({x}\)$" for x in _TEST_TABLES)
-        e = eng_df[eng_df.reference_kind.str.contains(pat) & eng_df.metric.isin(GLANCE_METRICS)]
-        subj = e.case.map(lambda c: registry.scenario(c).head.name if c in registry.scenario_names() else c)
-        parts.append(pd.DataFrame({"engine": e.engine, "group": subj.map(_age_group), "metric": e.metric,
-                                   "dep_pct": e.diff_pct, "in_corridor": e.in_corridor,
-                                   "table": e.reference_kind.str.extract(r"\((Table \d+)\)", expand=False)}))
-    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(
-        columns=["engine", "group", "metric", "dep_pct", "in_corridor", "table"])
-
-
-FRACTURED_TABLE = "Table 9"   # the 2 m drops: the paper's heads fractured (Table 9)
-FRACTURED_MARK = " (2 m)"
-
-
-def _pct(v: float) -> str:
-    return "" if not np.isfinite(v) else f"{round(v, 1) + 0.0:+.1f}"  # + 0.0: never "-0.0"
-
-
-def at_a_glance_md(rep, eng_df) -> str:
-    """Per engine and age group, the signed departure from the infant test means (median,
-    worst, N) for peak acceleration and pulse width and the corridor count; then each
-    engine's signed departure from Hertz."""
-    from hertz_head_drop.compare.report import md_table
-    dep = _test_departures(rep, eng_df)
-    order = {"dummy": 0, "neonate": 1, "5mo": 2, "9mo": 3, "11mo": 4}
-    rows, marked = [], False
-    for (eng, grp), d in dep.groupby(["engine", "group"], sort=False):
-        row = {"engine": eng, "age group": grp}
-        for q, label in (("peak_accel_g", "peak acceleration"), ("pulse_width_ms", "pulse width")):
-            dq = d[d.metric == q].dropna(subset=["dep_pct"])
-            x = dq.dep_pct
-            row[f"{label}: N"] = str(len(x))
-            row[f"{label}: median [%]"] = _pct(float(x.median())) if len(x) else ""
-            w = _pct(_signed_worst(x))
-            if len(x) and dq.loc[x.abs().idxmax(), "table"] == FRACTURED_TABLE:
-                w += FRACTURED_MARK
-                marked = True
-            row[f"{label}: worst [%]"] = w
-        c = d.in_corridor.dropna()
-        row["inside mean +- 1 SD"] = f"{int(c.astype(bool).sum())} of {len(c)}" if len(c) else "no SD"
-        rows.append(row)
-    engines_sorted = ["hertz"] + sorted(e for e in dep.engine.unique() if e != "hertz")
-    rows.sort(key=lambda r: (engines_sorted.index(r["engine"]), order.get(r["age group"], 9), r["age group"]))
-    L = ["Signed departure from the infant test mean, (model / test - 1) x 100, over the test means of Tables 2 "
-         "(Aprica dummy) and 5-9 (infants, all impact directions; Table 9's 2 m heads fractured). "
-         "`hertz` is the exact Hertz law with gravity during contact; the engines are tuned to it. "
-         "`inside mean +- 1 SD` counts the test means the paper prints with a standard deviation (the age group's "
-         "peak acceleration and pulse width at 15 and 30 cm, Tables 5-8; Tables 2 and 9 print none) and, of those, "
-         "how many the model lies inside (k of n); `no SD` where none has one.", ""]
-    L += [md_table(pd.DataFrame(rows)) if rows else "(no test rows in this run)", ""]
-    if marked:
-        L += [f"`{FRACTURED_MARK.strip()}`: this worst is a 2 m drop ({FRACTURED_TABLE}), where the paper's heads "
-              "fractured: an elastic contact law is not expected to hold there.", ""]
-    if eng_df is not None and len(eng_df):
-        h = eng_df[(eng_df.reference_kind == "hertz") & eng_df.metric.isin(["peak_accel_g", "pulse_width_ms",
-                                                                              "max_compression_mm"])]
-        hr = []
-        for eng, d in h.groupby("engine"):
-            w = d.loc[d.diff_pct.abs().idxmax()]
-            hr.append({"engine": eng, "N": str(len(d)), "median [%]": _pct(float(d.diff_pct.median())),
-                       "worst [%]": _pct(float(w.diff_pct)), "worst case": f"{w.case} {w.metric}",
-                       "calibrations": str(d.group.nunique())})
-        L += ["Signed departure from Hertz, (engine / Hertz - 1) x 100, over peak acceleration, pulse width and max "
-              "compression of every scenario run (each engine calibrated once per Hertz law, at 1e-4 s; "
-              "*Engine parameters to take home* lists each calibration):", "", md_table(pd.DataFrame(hr)), ""]
-    L += ["![signed departure from the test means, corridors shaded](figures/engines_corridor_departures.png)"]
-    return "\n".join(L)
-
-
-def _cell(v) -> str:
-    """A parameter-table cell: 6 significant figures, counts as integers, no '-0.0'."""
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_cell(x) for x in v) + "]"
-    if isinstance(v, (bool, np.bool_)):
-        return str(bool(v))
-    if isinstance(v, (int, np.integer)):
-        return str(int(v))
-    if isinstance(v, (float, np.floating)):
-        if not np.isfinite(v):
-            return ""
-        if float(v).is_integer() and abs(v) < 1e6:
-            return str(int(v))
-        return f"{float(v) + 0.0:.6g}"
-    return "" if v is None else str(v)
-
-
-def _nested(v) -> bool:
-    """A record (a dict, or a list holding dicts): too long for a table cell."""
-    return isinstance(v, dict) or (isinstance(v, (list, tuple)) and any(isinstance(x, dict) for x in v))
-
-
-def params_md(params: list[dict]) -> str:
-    """One table per engine, only the columns that engine fills. Records (per-height errors,
-    settings tried) are left to ``engine_parameters.json``, and so are the calibrations' wall
-    times (this machine's timing, not a result)."""
-    from hertz_head_drop.compare.report import md_table
-    df = pd.DataFrame(params)
-    out = []
-    for eng, d in df.groupby("engine", sort=False):
-        d = d.dropna(axis=1, how="all").drop(columns=["engine", "surface", "subject"], errors="ignore")
-        left = [c for c in d.columns if c.endswith("wall_s") or d[c].map(_nested).any()]
-        d = d.drop(columns=left)
-        cols = ["group"] + [c for c in d.columns if c != "group"]
-        out += [f"### {eng}", "", md_table(d[cols].map(_cell)), ""]
-        if left:
-            out += [f"In `engine_parameters.json` only: {', '.join(f'`{c}`' for c in left)}"
-                    + (" (`*wall_s`: this machine's timing of the calibration, not a result)"
-                       if any(c.endswith("wall_s") for c in left) else "") + ".", ""]
-    return "\n".join(out)
-
-
-def engines_md(eng_df: pd.DataFrame, failures: list[dict]) -> str:
-    from hertz_head_drop.compare.report import md_table
-    h = eng_df[eng_df.reference_kind == "hertz"]
-    piv = h.pivot_table(index=["case", "engine"], columns="metric", values="diff_pct", aggfunc="first").reset_index()
-    out = ["### Departure from Hertz (% unless curve_rms_pct, which is % of peak)", "", md_table(piv.round(3)), ""]
-    summ = h.groupby(["engine", "metric"]).diff_pct.agg(worst=lambda s: s.abs().max(), median=lambda s: s.abs().median()).reset_index()
-    out += ["### Worst and median |departure| per engine and metric", "", md_table(summ.round(3)), ""]
-    out += ["Rows against the infant test data and Li et al.'s FE values are in each study's section of "
-            "*The paper reproduced* below; every row is in `engine_rows.csv`.", ""]
-    out += ["![departures from Hertz](figures/engines_hertz_departures.png)", "",
-            "![engines](figures/engines_accel.png)", "", "![force-compression](figures/engines_force_compression.png)", ""]
-    if failures:
-        out += ["### Failed cases", "", md_table(pd.DataFrame(failures)), ""]
-    return "\n".join(out)
 
 
 RESIDUAL_LINTHRESH_PCT = 0.1  # residual axes are linear below 0.1 % of the Hertz peak, logarithmic above
@@ -384,15 +234,3 @@ def figures(out_dir, traces: dict) -> None:
         legend_below(f, a, ncol=6)
     io.save_figure(out_dir / "figures" / "engines_accel.png", fig)
     io.save_figure(out_dir / "figures" / "engines_force_compression.png", fig2)
-
-
-def console_summary(summary: pd.DataFrame, eng_df: pd.DataFrame) -> str:
-    lines = ["engine      rows  worst|dev from Hertz| %  (peak, pulse, compression)"]
-    if eng_df is not None and len(eng_df):
-        for eng, d in eng_df.groupby("engine"):
-            h = d[(d.reference_kind == "hertz") & d.metric.isin(["peak_accel_g", "pulse_width_ms", "max_compression_mm"])]
-            lines.append(f"{eng:<10} {len(d):5d}  {h.diff_pct.abs().max():8.3f}")
-    hz = summary[summary.engine == "hertz_eq1"]
-    pm = hz[hz.reference_kind.str.startswith("paper_model")]
-    lines.append(f"hertz_eq1  {len(hz):5d}  vs paper model: median |diff| {pm.diff_pct.abs().median():.3f} %")
-    return "\n".join(lines)
