@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import fnmatch
 
+import pytest
+
 from tools import mutation_score as ms
 from tools.mutation_stage import MUTANTS
 
@@ -21,6 +23,73 @@ def test_the_sample_takes_every_rate_th_mutant_of_each_module_from_the_offset():
 
 
 def test_every_equivalent_mutant_has_a_reason_and_is_in_the_selection():
+    from tools import mutation_stage as mst
+    pats = list(MUTANTS) + [p for path in mst.MODULES for p in mst.selection(path)["mutants"]]
     for name, why in ms.EQUIVALENT.items():
         assert len(why) > 20, name
-        assert any(fnmatch.fnmatchcase(name, p) for p in MUTANTS), name
+        assert any(fnmatch.fnmatchcase(name, p) for p in pats), name
+
+
+def test_every_extended_module_exists_and_its_selection_is_its_own_tests():
+    from tools import mutation_stage as mst
+    for path, (funcs, tests) in mst.MODULES.items():
+        assert (mst.ROOT / path).is_file(), path
+        sel = mst.selection(path)
+        assert sel["source"] == "hertz_head_drop/" + path
+        assert all((mst.ROOT / t).is_file() for t in sel["tests"]), sel["tests"]
+        dotted = "hertz_head_drop." + path[:-3].replace("/", ".")
+        assert sel["mutants"] == ([dotted + ".*"] if funcs is None else [f"{dotted}.{f}__mutmut_*" for f in funcs])
+        for f in funcs or ():   # a restricted module names functions that exist (a rename must update MODULES)
+            name = f.split("ǁ")[1] if "ǁ" in f else f[2:]
+            assert f"def {name}(" in (mst.ROOT / path).read_text() or f"class {name}" in (mst.ROOT / path).read_text(), f
+
+
+def test_a_test_mut_file_joins_its_modules_selection():
+    from tools import mutation_stage as mst
+    assert "tests/test_mut_fast.py" in mst.selection("engines/hertz/fast.py")["tests"]
+    assert "tests/test_mut_fast.py" not in mst.selection("engines/hertz/dissipative.py")["tests"]
+
+
+def test_an_unknown_module_is_refused_in_one_line(capsys):
+    from tools import mutation_stage as mst
+    assert mst.main(["/nonexistent-stage", "--modules", "engines/nope.py"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "engines/nope.py" in err[0] and "engines/hertz/fast.py" in err[0]
+
+
+def test_every_n_sample_and_the_module_table(tmp_path):
+    """A hand-made module stage: 9 mutants, exit codes chosen so the counts are known by hand."""
+    import json
+    st = tmp_path / "engines.hertz.fast"
+    (st / "mutants" / "x").mkdir(parents=True)
+    pre = "hertz_head_drop.engines.hertz.fast.x_f__mutmut_"
+    eq = next(k for k in ms.EQUIVALENT if k.startswith("hertz_head_drop.engines.hertz.fast."))
+    codes = {pre + "1": 1, pre + "2": 0, pre + "3": 36, pre + "4": 5, pre + "5": None, pre + "6": -11,
+             pre + "7": 1, pre + "8": 0, eq: 0}
+    (st / "mutants" / "x" / "fast.py.meta").write_text(json.dumps({"exit_code_by_key": codes}))
+    (st / "selection.json").write_text(json.dumps({"mutants": ["hertz_head_drop.engines.hertz.fast.*"]}))
+    (st / "run.json").write_text(json.dumps({"wall_s": 90.0, "every": 1, "offset": 0}))
+    c, surv = ms.module_counts(st)
+    # killed: 1 (exit 1), 3 (timeout), 6 (segfault), 7; survived 2, 8; no tests 4; not run 5; equivalent 1
+    assert (c["killed"], c["survived"], c["no tests"], c["not checked"], c["equivalent"]) == (4, 2, 1, 1, 1)
+    assert sorted(s.split()[0] for s in surv) == [pre + "2", pre + "4", pre + "8"]
+    (st / "recheck.json").write_text(json.dumps({pre + "8": "killed"}))
+    table, worst = ms.modules_table(tmp_path)
+    assert worst == 100.0 * 5 / 7          # killed 5 of 7 live (2, 4 left; the equivalent and the unrun out)
+    assert "| `engines.hertz.fast` | 9 | 8 | 5 | 1 | 1 | 1 | 1 | 1 | **71.4 %** | 1.5 min |" in table
+    names = sorted(codes)
+    assert ms.sample(names, 1, every=4) == names[1::4]
+
+
+def test_the_local_status_map_is_mutmuts():
+    mutmut_stats = pytest.importorskip("mutmut.stats", reason="the mutation extra is not installed")
+    for code, st in ms.STATUS.items():
+        assert mutmut_stats.status_by_exit_code[code] == st, code
+
+
+def test_the_stage_drops_cache_decorators_only():
+    from tools.mutation_stage import uncached
+    src = ("from functools import lru_cache\n@lru_cache(maxsize=None)\ndef f(x):\n    return x\n\n"
+           "    @functools.cache\n    def g(self):\n        return 1\n@property\ndef h():\n    pass\n")
+    assert uncached(src) == ("from functools import lru_cache\ndef f(x):\n    return x\n\n"
+                             "    def g(self):\n        return 1\n@property\ndef h():\n    pass\n")

@@ -29,6 +29,7 @@ import argparse
 import collections
 import fnmatch
 import json
+import shutil
 import sys
 from pathlib import Path
 
@@ -115,8 +116,39 @@ EQUIVALENT = {  # name: why no input the code accepts tells the mutant apart (na
     P + "x_tuned__mutmut_76": "contact_damping dropped: the fit's C is 0, the engine's default",
     P + "x_tuned__mutmut_83": "params key: calibrate's params always hold contactDamping (its C, 0 here)",
 }
+# extended set (issue 27; tools/mutation_stage.py --set extended), measured 2026-12-17
+F = "hertz_head_drop.engines.hertz.fast."
+_FLOAT = "asarray without dtype=float: every caller passes float arrays"
+_DEAD_G0 = "the g == 0 branch of the fallback: the fallback needs 1 - 2.5 g/A < 0.05, so g > 0 there"
+EQUIVALENT.update({
+    **{F + f"x__dimensionless__mutmut_{i}": _FLOAT for i in (3, 5)},
+    **{F + f"x__r_star__mutmut_{i}": _FLOAT for i in (3, 5)},
+    **{F + f"x__half_time__mutmut_{i}": _FLOAT for i in (4, 6)},
+    F + "x__dimensionless__mutmut_9": "0.8 / one for 0.8 * one: one is an array of ones",
+    F + "x__stationarity__mutmut_4": "0.8 / one for 0.8 * one: one is an array of ones",
+    **{F + f"x__dimensionless__mutmut_{i}": "zeros_like / full_like(None, r): a 0-d array of the same r, "
+       "broadcast against gamma in _half_time" for i in (52, 61, 73)},
+    **{F + f"x__stationarity__mutmut_{i}": "another positive divisor (or a factor) sqrt(1 - r): _r_star uses "
+       "only the sign of psi on (0, 1)" for i in (24, 34, 35)},
+    F + "x__r_star__mutmut_16": "bisection bracket end 1 + 1e-9: a midpoint above 1 gives NaN, read as 'not below', "
+                                "so the bracket falls under 1 again; 60 halvings reach the same r*",
+    F + "x__r_star__mutmut_17": "bisection bracket end 2 - 1e-9: the first midpoint (1.0) gives NaN, read as "
+                                "'not below', hi = 1; 60 halvings reach the same r*",
+    F + "x__r_star__mutmut_20": "61 halvings for 60: after 60 the bracket (2^-60) is below one ulp of r*",
+    **{F + f"x__r_for_half_time__mutmut_{i}": "the capped-window Newton's start point, slope or stop test: the "
+       "same root, HIC moves <= 8e-14 relative (measured on 8 capped cases)" for i in (3, 4, 21, 23, 33, 51)},
+    **{F + f"x__fallback_one__mutmut_{i}": _DEAD_G0 for i in (3, 12, 14, 15, 16, 17, 18, 19, 34, 45, 47, 48, 49,
+                                                              50, 51, 52, 53, 54)},
+    **{F + f"x__fallback_one__mutmut_{i}": "the rise time is half_at(0.1) - half_at(0.9): the constant "
+       "(0.5 tau) cancels, any constant does" for i in (61, 62)},
+})
 
 KILLED = {"killed", "timeout", "segfault"}
+# mutmut 3.8's exit-code meanings (mutmut.stats.status_by_exit_code), copied so that the module table
+# can be read (and tested) without mutmut installed; tests/test_mutation_tools.py compares them when it is
+STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests", 2: "check was interrupted by user",
+          None: "not checked", 34: "skipped", 35: "suspicious", 36: "timeout", 37: "caught by type check",
+          -24: "timeout", 24: "timeout", 152: "timeout", 255: "timeout", -11: "segfault", -9: "segfault"}
 
 
 def _module(key: str) -> str:
@@ -124,8 +156,11 @@ def _module(key: str) -> str:
 
 
 def all_mutants(stage: Path) -> dict[str, object]:
-    """{mutant name: exit code or None} of every generated mutant in the core selection."""
-    if __package__:                      # imported as tools.mutation_score (the tests)
+    """{mutant name: exit code or None} of every generated mutant in the stage's selection (a module
+    stage's ``selection.json``, else the core selection)."""
+    if (stage / "selection.json").exists():
+        MUTANTS = json.loads((stage / "selection.json").read_text())["mutants"]
+    elif __package__:                    # imported as tools.mutation_score (the tests)
         from tools.mutation_stage import MUTANTS
     else:                                # run as a script: tools/ is the script's directory
         from mutation_stage import MUTANTS
@@ -137,13 +172,14 @@ def all_mutants(stage: Path) -> dict[str, object]:
     return out
 
 
-def sample(names, offset: int) -> list[str]:
+def sample(names, offset: int, every: int | None = None) -> list[str]:
+    """Every ``RATE[module]``-th (or every ``every``-th) mutant of each module, in name order, from ``offset``."""
     by_mod = collections.defaultdict(list)
     for k in sorted(names):
         by_mod[_module(k)].append(k)
     out = []
     for mod, keys in sorted(by_mod.items()):
-        r = RATE[mod]
+        r = every or RATE[mod]
         out += keys[offset % r::r]
     return out
 
@@ -161,7 +197,21 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None)
     path = stage / "recheck.json"
     done = json.loads(path.read_text()) if path.exists() else {}
     env = dict(os.environ, MPLBACKEND="Agg")
-    for k in _survivors(stage, offset):
+    if (stage / "selection.json").exists():     # a module stage: its survivors, its (refreshed) tests by default
+        if __package__:
+            from tools.mutation_stage import selection
+        else:
+            from mutation_stage import selection
+        names = [s.split()[0] for s in module_counts(stage)[1]]
+        src = json.loads((stage / "selection.json").read_text())["source"]
+        tests = tests or selection(src.removeprefix("hertz_head_drop/"))["tests"]   # test_mut_ files added since
+        root = Path(__file__).resolve().parents[1]
+        for t in tests:     # tests written after the run for its survivors: the checkout's current files
+            if (root / t).exists():
+                shutil.copy2(root / t, stage / "mutants" / t)
+    else:
+        names = _survivors(stage, offset)
+    for k in names:
         if (only and only not in k) or k in done:
             continue
         r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
@@ -211,21 +261,88 @@ def _row(name, rate, c) -> str:
             f"{c['survived'] + c['suspicious']} | {c['no tests']} | {c['not checked']} | **{pct:.1f} %** |")
 
 
+def module_counts(stage: Path) -> tuple[collections.Counter, list[str]]:
+    """One module stage (``mutation_stage.py --set extended``): the status count of the mutants run
+    (a ``--every`` sample if ``run.json`` says so) and the surviving names, equivalents left out."""
+    codes = all_mutants(stage)
+    run = json.loads((stage / "run.json").read_text()) if (stage / "run.json").exists() else {}
+    names = sample(codes, run.get("offset", 0), run.get("every", 1))
+    fresh = json.loads((stage / "recheck.json").read_text()) if (stage / "recheck.json").exists() else {}
+    c, survivors = collections.Counter(), []
+    for k in names:
+        st = STATUS.get(codes[k], "suspicious")
+        st = "killed" if st in KILLED else st
+        if st in ("survived", "no tests") and k in EQUIVALENT:
+            st = "equivalent"
+        elif st in ("survived", "no tests") and fresh.get(k) == "killed":
+            st = "killed"
+            c["killed in a fresh process"] += 1
+        c[st] += 1
+        if st in ("survived", "no tests", "suspicious"):
+            survivors.append(f"{k}  ({st})")
+    c["all"] = len(codes)
+    return c, survivors
+
+
+def show_survivors(stage: Path) -> str:
+    """Each surviving mutant of a module stage with its changed lines (``mutmut show``), to classify them."""
+    import subprocess
+    out = []
+    for s in module_counts(stage)[1]:
+        name = s.split()[0]
+        r = subprocess.run([str(Path(sys.executable).with_name("mutmut")), "show", name], cwd=stage,
+                           capture_output=True, text=True)
+        diff = [ln for ln in r.stdout.splitlines() if ln[:2] in ("- ", "+ ")]
+        out.append(f"== {s}\n" + "\n".join(diff))
+    return "\n".join(out)
+
+
+def modules_table(dest: Path) -> tuple[str, float]:
+    """The per-module table of the module stages under ``dest`` (Markdown) and the worst score (%)."""
+    lines = ["| module | mutants | run | killed | of which in a fresh process | equivalent | survived (not equivalent) | "
+             "no tests | not run | score | wall time |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    worst, tail = 100.0, []
+    for st in sorted(p.parent for p in Path(dest).glob("*/selection.json")):
+        c, surv = module_counts(st)
+        run = json.loads((st / "run.json").read_text()) if (st / "run.json").exists() else {}
+        live = c["killed"] + c["survived"] + c["no tests"] + c["suspicious"]
+        pct = 100.0 * c["killed"] / live if live else float("nan")
+        worst = min(worst, pct) if live else worst
+        n = sum(v for k, v in c.items() if k not in ("all", "killed in a fresh process"))
+        wall = f"{run['wall_s'] / 60:.1f} min" if "wall_s" in run else "?"
+        lines.append(f"| `{st.name}` | {c['all']} | {n - c['not checked']} | {c['killed']} | {c['killed in a fresh process']} | "
+                     f"{c['equivalent']} | {c['survived'] + c['suspicious']} | {c['no tests']} | {c['not checked']} | **{pct:.1f} %** | {wall} |")
+        tail += surv
+    return "\n".join(lines) + "\n\nsurvivors:\n" + "\n".join(tail), worst
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
-    ap.add_argument("what", choices=("names", "recheck", "score"))
+    ap.add_argument("what", choices=("names", "recheck", "score", "modules", "survivors"),
+                    help="modules: the table of the module stages under --stage (mutation_stage.py --set extended); "
+                         "survivors: a module stage's surviving mutants with their diffs")
     ap.add_argument("--tests", nargs="+", default=[], help="recheck: the test files to run (paths in the stage)")
     ap.add_argument("--only", help="recheck: only mutants whose name contains this")
     ap.add_argument("--offset", type=int, default=0, help="which residue of the sample rate (default 0)")
     ap.add_argument("--stage", type=Path, default=Path("."), help="the stage directory (default: here)")
     a = ap.parse_args(argv)
+    if a.what == "modules":
+        if not list(a.stage.glob("*/selection.json")):
+            print(f"mutation_score: no module stages in {a.stage.resolve()}; run tools/mutation_stage.py "
+                  f"{a.stage} --set extended first", file=sys.stderr)
+            return 2
+        table, worst = modules_table(a.stage)
+        print(table)
+        return 0
     if not (a.stage / "mutants").is_dir():
         print(f"mutation_score: no mutants/ in {a.stage.resolve()}; run mutmut once in the stage first", file=sys.stderr)
         return 2
-    if a.what == "names":
+    if a.what == "survivors":
+        print(show_survivors(a.stage))
+    elif a.what == "names":
         print("\n".join(sample(all_mutants(a.stage), a.offset)))
     elif a.what == "recheck":
-        if not a.tests:
+        if not a.tests and not (a.stage / "selection.json").exists():
             print("mutation_score: recheck needs --tests FILE...", file=sys.stderr)
             return 2
         recheck(a.stage, a.offset, a.tests, a.only)

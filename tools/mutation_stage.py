@@ -1,21 +1,37 @@
-"""Stage the package for mutmut and print the command that mutation-tests the core modules.
+"""Stage the package for mutmut and print (or run) the commands that mutation-test a module set.
 
-    python tools/mutation_stage.py /tmp/hhd-mut      # then run the printed commands (~15 min for the sample)
+    python tools/mutation_stage.py /tmp/hhd-mut                         # the core set (issue 19), one stage
+    python tools/mutation_stage.py /tmp/hhd-mut --set extended          # issue 27: one stage per module
+    python tools/mutation_stage.py /tmp/hhd-mut --modules engines/hertz/fast.py --run   # stage and run it
+    python tools/mutation_stage.py /tmp/hhd-mut --set extended --run --every 10        # a 1/10 sample (CI)
 
 mutmut names a mutant after the file's path, while the tests import the package as
-``hertz_head_drop.*`` (pyproject maps the checkout's folders into it). The stage is therefore
+``hertz_head_drop.*`` (pyproject maps the checkout's folders into it). A stage is therefore
 the wheel's layout: ``hertz_head_drop/{engines,scenes,...}`` plus ``tests/`` and a
 ``pyproject.toml`` that holds only the mutmut configuration. Source files are never changed.
 
-Core modules (issue 19): the Hertz engine, the metrics, the MuJoCo and PyBullet calibration
-and check_model's grading. mutmut runs, per mutant, only the selected tests that reach the
-mutated function. Not run by CI (too slow); the score is reported in docs/development.md
-("Development: tests and mutation score").
+Core set (issue 19; ``--set core``, the default): the Hertz engine, the metrics, the MuJoCo and
+PyBullet calibration and check_model's grading, in one stage sampled by ``tools/mutation_score.py``.
+
+Extended set (issue 27; ``--set extended``, or ``--modules a.py,b.py``): the modules in
+``MODULES``, each in its own stage ``DEST/<module>`` with only the tests that reach it, so that
+one module's run is affordable on a shared 2-core machine and its wall time is its own.
+``--run`` runs them one after the other (``nice -n 19 mutmut run --max-children 2``), records
+each wall time in ``DEST/<module>/run.json`` and prints the table of
+``tools/mutation_score.py modules``; ``--every N --offset I`` runs every N-th mutant only.
+``--set all`` is both. mutmut runs, per mutant, only the selected tests that reach the
+mutated function. Not run by ``.ci/run`` (too slow); the scores are in docs/development.md.
 """
 from __future__ import annotations
 
+import argparse
+import json
+import os
+import re
 import shutil
+import subprocess
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -33,16 +49,46 @@ TESTS = ("tests/test_hertz.py", "tests/test_metrics.py", "tests/test_claims_refe
          "tests/test_pybullet.py", "tests/test_check_model.py", "tests/test_claims_paper.py",
          "tests/test_calibration_records.py", "tests/test_reference_edges.py", "tests/test_check_model_grade.py",
          "tests/test_fit_pybullet_mutants.py", "tests/test_fit_mujoco_mutants.py", "tests/test_dissipation.py")
-CONFIG = f"""[tool.mutmut]
-source_paths = {list(SOURCES)!r}
-also_copy = ["hertz_head_drop", "tests"]
-pytest_add_cli_args_test_selection = {list(TESTS)!r}
-pytest_add_cli_args = ["-q", "-p", "no:cacheprovider", "-p", "no:xdist"]
-timeout_multiplier = 3.0
-"""
+PYTEST_ARGS = ["-q", "-p", "no:cacheprovider", "-p", "no:xdist"]
+
+# Extended set (issue 27): checkout path -> (functions mutated, or None for the whole module; the tests that
+# reach it). Function patterns are mutmut's: x_NAME for a function, xǁCLASSǁNAME for a method. A test file
+# tests/test_mut_<module stem>.py (or test_mut_<folder>_<stem>.py), written for that module's survivors,
+# joins its selection when it exists.
+MODULES: dict[str, tuple[tuple[str, ...] | None, tuple[str, ...]]] = {
+    "engines/hertz/fast.py": (None, ("tests/test_oracles_fast_hertz.py", "tests/test_fast_hertz.py")),
+    "engines/hertz/dissipative.py": (None, ("tests/test_dissipation.py", "tests/test_oracles_damped.py")),
+    "compare/protocols.py": (None, ("tests/test_oracles_protocols.py", "tests/test_protocols.py",
+                                    "tests/test_issue25b.py")),
+    "calibration/protocols.py": (None, ("tests/test_oracles_protocols.py", "tests/test_protocols.py",
+                                        "tests/test_issue25b.py")),
+    "calibration/paper_model.py": (None, ("tests/test_paper_model.py", "tests/test_claims_paper.py",
+                                          "tests/test_derived_data.py")),
+    "calibration/params_file.py": (None, ("tests/test_params_file.py", "tests/test_oracles_params_warnings.py")),
+    "compare/population.py": (None, ("tests/test_population.py", "tests/test_oracles_studies.py")),
+    # the sweep's population draws only (its runners and CLI are process plumbing, tested elsewhere)
+    "compare/sweep.py": (("x_population_arrays",), ("tests/test_oracles_studies.py", "tests/test_sweep_scale.py")),
+    "engines/head_geometry.py": (None, ("tests/test_oracles_geometry.py", "tests/test_oracles_effective_mass.py",
+                                        "tests/test_model_families.py")),
+    # user-model geometry and effective mass (not the file and package-path handling)
+    "engines/user_model.py": (("xǁIsolatedHeadǁ", "x_impact_direction", "x_rotation_onto", "x_turn_to_site"),
+                              ("tests/test_oracles_geometry.py", "tests/test_oracles_effective_mass.py",
+                               "tests/test_model_families.py")),
+}
+SETS = {"core": (), "extended": tuple(MODULES), "all": tuple(MODULES)}
+ENV = {"HHD_REQUIRE_ENGINES": "mujoco,pybullet", "MPLBACKEND": "Agg"}
 
 
-def stage(dest: Path) -> Path:
+def _config(sources, tests) -> str:
+    return (f"[tool.mutmut]\nsource_paths = {list(sources)!r}\nalso_copy = [\"hertz_head_drop\", \"tests\"]\n"
+            f"pytest_add_cli_args_test_selection = {list(tests)!r}\npytest_add_cli_args = {PYTEST_ARGS!r}\n"
+            f"timeout_multiplier = 3.0\n")
+
+
+CONFIG = _config(SOURCES, TESTS)
+
+
+def _copy(dest: Path) -> Path:
     dest = Path(dest)
     if dest.exists():
         shutil.rmtree(dest)
@@ -51,26 +97,145 @@ def stage(dest: Path) -> Path:
     for f in FOLDERS:
         shutil.copytree(ROOT / f, pkg / f, ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copytree(ROOT / "tests", dest / "tests", ignore=shutil.ignore_patterns("__pycache__"))
-    (dest / "pyproject.toml").write_text(CONFIG)
     return dest
 
 
+def stage(dest: Path) -> Path:
+    """The core set's stage (issue 19)."""
+    d = _copy(dest)
+    (d / "pyproject.toml").write_text(CONFIG)
+    return d
+
+
+def module_name(path: str) -> str:
+    """``engines/hertz/fast.py`` -> ``engines.hertz.fast`` (the stage's folder name too)."""
+    return path[:-3].replace("/", ".")
+
+
+def selection(path: str) -> dict:
+    """The module's stage: its source, mutant patterns and tests (the test_mut_ file if it exists)."""
+    if path not in MODULES:
+        raise KeyError(f"{path!r} is not in MODULES; known: {', '.join(MODULES)}")
+    funcs, tests = MODULES[path]
+    dotted = "hertz_head_drop." + module_name(path)
+    pats = [f"{dotted}.*"] if funcs is None else [f"{dotted}.{f}__mutmut_*" for f in funcs]
+    extra = [f"tests/test_mut_{Path(path).stem}.py", f"tests/test_mut_{path[:-3].replace('/', '_')}.py"]
+    tests = list(tests) + [t for t in extra if (ROOT / t).exists() and t not in tests]
+    return {"module": module_name(path), "source": f"hertz_head_drop/{path}", "mutants": pats, "tests": tests}
+
+
+CACHE_DECORATOR = re.compile(r"^[ \t]*@(functools\.)?(lru_cache|cache)\b.*\n", re.M)
+
+
+def uncached(text: str) -> str:
+    """The source without its ``@lru_cache`` / ``@cache`` lines: mutmut 3.8 does not mutate a decorated
+    function, and a cache filled before mutmut forks its workers would answer for the mutant. The cached
+    functions here are pure (the cache is speed only), so the stage's copy computes the same values."""
+    return CACHE_DECORATOR.sub("", text)
+
+
+def stage_module(dest: Path, path: str, functions: list[str] | None = None) -> Path:
+    """The module's stage ``dest/<module>``; ``functions`` (mutmut's x_NAME / xǁCLASSǁNAME) narrows the mutants."""
+    sel = selection(path)
+    if functions:
+        dotted = "hertz_head_drop." + sel["module"]
+        sel["mutants"] = [f"{dotted}.{f}__mutmut_*" for f in functions]
+    d = _copy(Path(dest) / sel["module"])
+    src = d / sel["source"]
+    src.write_text(uncached(src.read_text()))
+    (d / "pyproject.toml").write_text(_config([sel["source"]], sel["tests"]))
+    (d / "selection.json").write_text(json.dumps(sel, indent=1))
+    return d
+
+
+def _mutmut(d: Path, names, log) -> int:
+    cmd = ["nice", "-n", "19", str(Path(sys.executable).with_name("mutmut")), "run", "--max-children", "2", *names]
+    return subprocess.run(cmd, cwd=d, env=dict(os.environ, **ENV), stdout=log, stderr=subprocess.STDOUT).returncode
+
+
+def run_module(d: Path, every: int = 1, offset: int = 0) -> dict:
+    """Run mutmut on the stage's mutants (every ``every``-th from ``offset``); record the wall time."""
+    if __package__:
+        from tools import mutation_score as ms
+    else:
+        import mutation_score as ms
+    sel = json.loads((d / "selection.json").read_text())
+    t0 = time.monotonic()
+    with open(d / "mutmut.log", "ab") as log:
+        if every == 1:
+            rc = _mutmut(d, sel["mutants"], log)
+        else:   # mutants must exist before they can be sampled: a first run makes every one (and runs one)
+            seeds = [p.replace("__mutmut_*", "__mutmut_1") if p.endswith("__mutmut_*") else p[:-1] + "*__mutmut_1"
+                     for p in sel["mutants"]]     # the first mutant of each function
+            rc = _mutmut(d, seeds, log)
+            names = ms.sample(ms.all_mutants(d), offset, every)
+            rc = rc or _mutmut(d, names, log)
+    rec = {"wall_s": round(time.monotonic() - t0, 1), "every": every, "offset": offset, "mutmut_exit": rc,
+           "when": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "cores": os.cpu_count()}
+    (d / "run.json").write_text(json.dumps(rec, indent=1))
+    return rec
+
+
 def main(argv=None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if len(argv) != 1:
-        print("usage: python tools/mutation_stage.py DEST_DIR", file=sys.stderr)
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
+    ap.add_argument("dest", type=Path, help="the stage directory (replaced)")
+    ap.add_argument("--set", choices=tuple(SETS), default=None, help="core (default), extended or all")
+    ap.add_argument("--modules", help="comma-separated checkout paths from MODULES, e.g. engines/hertz/fast.py")
+    ap.add_argument("--functions", help="with one module: only these functions' mutants (mutmut's names: "
+                                        "x_NAME, xǁCLASSǁNAME), e.g. x__table,x__nodes_for")
+    ap.add_argument("--run", action="store_true", help="extended: run mutmut on each module now (niced)")
+    ap.add_argument("--every", type=int, default=1, help="with --run: every N-th mutant of each module")
+    ap.add_argument("--offset", type=int, default=0, help="with --every: which residue (default 0)")
+    a = ap.parse_args(argv)
+    if a.set and a.modules:
+        ap.error("give --set or --modules, not both")
+    mods = [m.strip() for m in a.modules.split(",")] if a.modules else list(SETS[a.set or "core"])
+    bad = [m for m in mods if m not in MODULES]
+    if bad:
+        print(f"mutation_stage: {bad[0]!r} is not a staged module; use one of: {', '.join(MODULES)}", file=sys.stderr)
         return 2
-    d = stage(Path(argv[0]))
-    quoted = " ".join(f"'{m}'" for m in MUTANTS)
-    env = "HHD_REQUIRE_ENGINES=mujoco,pybullet MPLBACKEND=Agg"
+    if a.functions and len(mods) != 1:
+        print("mutation_stage: --functions needs exactly one module (--modules PATH)", file=sys.stderr)
+        return 2
+    if a.every < 1:
+        print(f"mutation_stage: --every {a.every}: give a positive integer", file=sys.stderr)
+        return 2
     score = ROOT / "tools" / "mutation_score.py"
-    print(f"staged in {d}; now run:\n"
-          f"  cd {d} && export {env}\n"
-          f"  mutmut run --max-children 2 'hertz_head_drop.engines.metrics.x_hic__mutmut_1'   # makes every mutant\n"
-          f"  mutmut run --max-children 2 $(python {score} names --offset 1)      # the sample (docs/development.md), ~15 min\n"
-          f"  python {score} recheck --offset 1 --tests tests/test_fit_pybullet_mutants.py tests/test_dissipation.py\n"
-          f"  python {score} score --offset 1\n"
-          f"or every core mutant (hours on 2 cores):\n  mutmut run --max-children 2 {quoted}")
+    env = " ".join(f"{k}={v}" for k, v in ENV.items())
+    if a.set in ("core", "all") or (a.set is None and not a.modules):
+        d = stage(a.dest / "core" if a.set == "all" else a.dest)
+        quoted = " ".join(f"'{m}'" for m in MUTANTS)
+        print(f"core set staged in {d}; now run:\n"
+              f"  cd {d} && export {env}\n"
+              f"  mutmut run --max-children 2 'hertz_head_drop.engines.metrics.x_hic__mutmut_1'   # makes every mutant\n"
+              f"  mutmut run --max-children 2 $(python {score} names --offset 1)      # the sample (docs/development.md), ~15 min\n"
+              f"  python {score} recheck --offset 1 --tests tests/test_fit_pybullet_mutants.py tests/test_dissipation.py\n"
+              f"  python {score} score --offset 1\n"
+              f"or every core mutant (hours on 2 cores):\n  mutmut run --max-children 2 {quoted}")
+    failed = []
+    for m in mods:
+        d = stage_module(a.dest, m, a.functions.split(",") if a.functions else None)
+        sel = json.loads((d / "selection.json").read_text())
+        if a.run:
+            rec = run_module(d, a.every, a.offset)
+            print(f"{sel['module']}: {rec['wall_s']:.0f} s (mutmut exit {rec['mutmut_exit']})", flush=True)
+            if rec["mutmut_exit"]:
+                failed.append(sel["module"])
+        else:
+            pats = " ".join(f"'{p}'" for p in sel["mutants"])
+            print(f"{sel['module']} staged in {d}; run:  cd {d} && {env} nice -n 19 mutmut run --max-children 2 {pats}")
+    if mods:
+        print(f"score:  python {score} modules --stage {a.dest}")
+        if a.run:
+            if __package__:
+                from tools import mutation_score as ms
+            else:
+                import mutation_score as ms
+            table, worst = ms.modules_table(a.dest)
+            print(table)
+            if failed:
+                print(f"mutation_stage: mutmut failed on {', '.join(failed)} (see mutmut.log in its stage)", file=sys.stderr)
+            return 0 if worst >= 90.0 and not failed else 1
     return 0
 
 
