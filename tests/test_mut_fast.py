@@ -1,0 +1,69 @@
+"""Mutation-found gaps in engines/hertz/fast.py (issue 27 item 1): the near-zero-speed fallback at a
+gravity other than the reference's default 9.81 and with an HIC window other than 15 ms. Oracle: the
+test's own scipy ODE of m x'' = m g - k x^1.5 (events at 10 %, 90 % and the peak) and a brute-force
+HIC over every pair of a densely sampled ODE pulse."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import optimize
+from scipy.integrate import solve_ivp
+
+from hertz_head_drop.engines.hertz.fast import hertz_metrics
+
+G0 = 9.81   # the g unit of the metrics
+
+
+def _pulse(m, k, v0, g, n=2):
+    """The ODE's contact pulse: peak time, 10 %/90 % rise times and a(t) (g) on n samples over the pulse."""
+    d = optimize.brentq(lambda d: 0.4 * k / m * d ** 2.5 - g * d - 0.5 * v0 ** 2, 1e-15, 1.0, xtol=1e-16, rtol=1e-15)
+    A = k / m * d ** 1.5
+    f = lambda t, y: [y[1], g - k / m * max(y[0], 0.0) ** 1.5]  # noqa: E731
+    evs = []
+    for frac in (0.1, 0.9):
+        e = (lambda fr: (lambda t, y: k / m * max(y[0], 0.0) ** 1.5 - fr * A))(frac)
+        e.direction = 1
+        evs.append(e)
+    top = lambda t, y: y[1]  # noqa: E731
+    top.terminal, top.direction = True, -1
+    s = solve_ivp(f, (0, 1), [0.0, v0], events=evs + [top], rtol=1e-12, atol=1e-15, method="DOP853",
+                  dense_output=True)
+    t10, t90, tpk = s.t_events[0][0], s.t_events[1][0], s.t_events[2][0]
+    t = np.linspace(0.0, 2 * tpk, n)           # the pulse is symmetric about its peak
+    x = np.concatenate([s.sol(t[t <= tpk])[0], s.sol(2 * tpk - t[t > tpk])[0]])
+    return {"A": A, "d": d, "tpk": tpk, "t10": t10, "t90": t90, "t": t, "a_g": k / m * np.clip(x, 0, None) ** 1.5 / G0}
+
+
+def _hic_brute(t, a_g, window_s):
+    """max over every sample pair (t1 < t2, t2 - t1 <= window) of (t2 - t1) (mean a)^2.5 (trapezoid)."""
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (a_g[1:] + a_g[:-1]) * np.diff(t))])
+    best = 0.0
+    for i in range(len(t) - 1):
+        j = np.arange(i + 1, len(t))
+        j = j[t[j] - t[i] <= window_s + 1e-15]
+        dt = t[j] - t[i]
+        best = max(best, float(np.max(dt * (np.maximum(cum[j] - cum[i], 0) / dt) ** 2.5)))
+    return best
+
+
+@pytest.mark.parametrize("g", [0.5, 3.71, 24.8])   # not the reference's default 9.81; 0.5 < 1 m/s^2
+@pytest.mark.parametrize("window_s", [0.015, 0.036])
+def test_fallback_at_another_gravity_and_window_against_the_ode(g, window_s):
+    m, k = 0.6, 3.0e5
+    v0 = 0.2 * np.sqrt(g * (m * g / k) ** (2 / 3))      # a tiny impact speed: 1 - 2.5 g/A < 0.05
+    ode = _pulse(m, k, v0, g)
+    assert 1 - 2.5 * g / ode["A"] < 0.05, "the case must take the per-case fallback"
+    assert 2 * ode["tpk"] > 0.015, "the pulse must be longer than the 15 ms window, so the window matters"
+    fast = {q: float(v) for q, v in hertz_metrics(m, k, v0, g, window_s=window_s).items()}
+    assert fast["peak_accel_g"] == pytest.approx(ode["A"] / G0, rel=1e-9)
+    assert fast["time_to_peak_ms"] == pytest.approx(ode["tpk"] * 1e3, rel=1e-9)
+    assert fast["max_compression_mm"] == pytest.approx(ode["d"] * 1e3, rel=1e-9)
+    rise_ms = (ode["t90"] - ode["t10"]) * 1e3
+    assert fast["loading_jerk_g_per_ms"] == pytest.approx(0.8 * ode["A"] / G0 / rise_ms, rel=1e-5)
+    # the oracle's grid puts 1200 steps in the window, so its pairs span the window exactly; the code's
+    # 4001 samples over the pulse do not, and its window falls short by up to one step (tau/4000):
+    # measured (g, window): 8.4e-5 (0.5, 15 ms), 2.0e-4 (3.71, 15 ms), 1.1e-5 (24.8, 15 ms), <= 2.7e-6 at
+    # 36 ms; the tolerance is twice the worst. Taking the default 15 ms window for 36 ms moves HIC by 9 %.
+    n = int(round(2 * ode["tpk"] / (window_s / 1200))) + 1
+    fine = _pulse(m, k, v0, g, n)
+    assert fast["hic15"] == pytest.approx(_hic_brute(fine["t"], fine["a_g"], window_s), rel=4e-4)
