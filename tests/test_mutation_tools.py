@@ -38,10 +38,16 @@ def test_every_extended_module_exists_and_its_selection_is_its_own_tests():
         assert sel["source"] == "hertz_head_drop/" + path
         assert all((mst.ROOT / t).is_file() for t in sel["tests"]), sel["tests"]
         dotted = "hertz_head_drop." + path[:-3].replace("/", ".")
-        assert sel["mutants"] == ([dotted + ".*"] if funcs is None else [f"{dotted}.{f}__mutmut_*" for f in funcs])
+        want = [dotted + ".*"] if funcs is None else [
+            f"{dotted}.{f}*__mutmut_*" if f.endswith("ǁ") else f"{dotted}.{f}__mutmut_*" for f in funcs]
+        assert sel["mutants"] == want
+        text = (mst.ROOT / path).read_text()
         for f in funcs or ():   # a restricted module names functions that exist (a rename must update MODULES)
-            name = f.split("ǁ")[1] if "ǁ" in f else f[2:]
-            assert f"def {name}(" in (mst.ROOT / path).read_text() or f"class {name}" in (mst.ROOT / path).read_text(), f
+            cls, _, meth = f[1:].strip("ǁ").partition("ǁ") if "ǁ" in f else ("", "", f[2:])
+            assert (f"class {cls}" in text) if cls else (f"def {meth}(" in text), f
+            assert not meth or f"def {meth}(" in text, f
+    assert fnmatch.fnmatchcase("hertz_head_drop.engines.user_model.xǁIsolatedHeadǁgeometry__mutmut_3",
+                               mst.selection("engines/user_model.py")["mutants"][0])
 
 
 def test_a_test_mut_file_joins_its_modules_selection():

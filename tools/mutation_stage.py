@@ -58,17 +58,27 @@ PYTEST_ARGS = ["-q", "-p", "no:cacheprovider", "-p", "no:xdist"]
 MODULES: dict[str, tuple[tuple[str, ...] | None, tuple[str, ...]]] = {
     "engines/hertz/fast.py": (None, ("tests/test_oracles_fast_hertz.py", "tests/test_fast_hertz.py")),
     "engines/hertz/dissipative.py": (None, ("tests/test_dissipation.py", "tests/test_oracles_damped.py")),
-    "compare/protocols.py": (None, ("tests/test_oracles_protocols.py", "tests/test_protocols.py",
-                                    "tests/test_issue25b.py")),
-    "calibration/protocols.py": (None, ("tests/test_oracles_protocols.py", "tests/test_protocols.py",
-                                        "tests/test_issue25b.py")),
+    # grading and the Hertz reference (not check_protocol's engine wiring nor the report's text lines)
+    "compare/protocols.py": (("x__uniform", "x__time_at_or_above", "x__rule", "x_grade_pulse", "x_hertz_trace",
+                              "x_hertz_reference", "x_verdict_word"),
+                             ("tests/test_oracles_protocols.py", "tests/test_protocols.py", "tests/test_issue25b.py")),
+    # every rule and number (not list_text, the --protocol list text)
+    "calibration/protocols.py": (("x__f", "xǁProtocolǁ", "x_infant_corridor", "x_load", "x_get", "x__v0",
+                                  "x_hertz_peak_g", "x_k_for_peak", "x_hertz_time_at_or_above_ms",
+                                  "x_duration_rule_reach", "x_corridor_middle_k"),
+                                 ("tests/test_oracles_protocols.py", "tests/test_protocols.py", "tests/test_issue25b.py")),
     "calibration/paper_model.py": (None, ("tests/test_paper_model.py", "tests/test_claims_paper.py",
                                           "tests/test_derived_data.py")),
     "calibration/params_file.py": (None, ("tests/test_params_file.py", "tests/test_oracles_params_warnings.py")),
-    "compare/population.py": (None, ("tests/test_population.py", "tests/test_oracles_studies.py")),
+    # the draws and the study's numbers and corridor tests (not the figure nor the report's text)
+    "compare/population.py": (("x_draws", "x__test_corridors", "x_study"),
+                              ("tests/test_population.py", "tests/test_oracles_studies.py")),
     # the sweep's population draws only (its runners and CLI are process plumbing, tested elsewhere)
     "compare/sweep.py": (("x_population_arrays",), ("tests/test_oracles_studies.py", "tests/test_sweep_scale.py")),
-    "engines/head_geometry.py": (None, ("tests/test_oracles_geometry.py", "tests/test_oracles_effective_mass.py",
+    # the geometry (not Shape.describe, a text line)
+    "engines/head_geometry.py": (("x_quat_to_mat", "x_mat_to_quat", "x_tilt_deg", "x__shape_lowest",
+                                  "x__mesh_curvature", "x_radii_from_curvatures", "x_lowest_point",
+                                  "x_lowest_point_body"), ("tests/test_oracles_geometry.py", "tests/test_oracles_effective_mass.py",
                                         "tests/test_model_families.py")),
     # user-model geometry and effective mass (not the file and package-path handling)
     "engines/user_model.py": (("xǁIsolatedHeadǁ", "x_impact_direction", "x_rotation_onto", "x_turn_to_site"),
@@ -112,13 +122,18 @@ def module_name(path: str) -> str:
     return path[:-3].replace("/", ".")
 
 
+def function_patterns(dotted: str, funcs) -> list[str]:
+    """mutmut name patterns of these functions (``xǁCLASSǁ`` alone: every method of the class)."""
+    return [f"{dotted}.{f}*__mutmut_*" if f.endswith("ǁ") else f"{dotted}.{f}__mutmut_*" for f in funcs]
+
+
 def selection(path: str) -> dict:
     """The module's stage: its source, mutant patterns and tests (the test_mut_ file if it exists)."""
     if path not in MODULES:
         raise KeyError(f"{path!r} is not in MODULES; known: {', '.join(MODULES)}")
     funcs, tests = MODULES[path]
     dotted = "hertz_head_drop." + module_name(path)
-    pats = [f"{dotted}.*"] if funcs is None else [f"{dotted}.{f}__mutmut_*" for f in funcs]
+    pats = [f"{dotted}.*"] if funcs is None else function_patterns(dotted, funcs)
     extra = [f"tests/test_mut_{Path(path).stem}.py", f"tests/test_mut_{path[:-3].replace('/', '_')}.py"]
     tests = list(tests) + [t for t in extra if (ROOT / t).exists() and t not in tests]
     return {"module": module_name(path), "source": f"hertz_head_drop/{path}", "mutants": pats, "tests": tests}
@@ -139,7 +154,7 @@ def stage_module(dest: Path, path: str, functions: list[str] | None = None) -> P
     sel = selection(path)
     if functions:
         dotted = "hertz_head_drop." + sel["module"]
-        sel["mutants"] = [f"{dotted}.{f}__mutmut_*" for f in functions]
+        sel["mutants"] = function_patterns(dotted, functions)
     d = _copy(Path(dest) / sel["module"])
     src = d / sel["source"]
     src.write_text(uncached(src.read_text()))
