@@ -116,32 +116,11 @@ EQUIVALENT = {  # name: why no input the code accepts tells the mutant apart (na
     P + "x_tuned__mutmut_76": "contact_damping dropped: the fit's C is 0, the engine's default",
     P + "x_tuned__mutmut_83": "params key: calibrate's params always hold contactDamping (its C, 0 here)",
 }
-# extended set (issue 27; tools/mutation_stage.py --set extended), measured 2026-12-17
-F = "hertz_head_drop.engines.hertz.fast."
-_FLOAT = "asarray without dtype=float: every caller passes float arrays"
-_DEAD_G0 = "the g == 0 branch of the fallback: the fallback needs 1 - 2.5 g/A < 0.05, so g > 0 there"
-EQUIVALENT.update({
-    **{F + f"x__dimensionless__mutmut_{i}": _FLOAT for i in (3, 5)},
-    **{F + f"x__r_star__mutmut_{i}": _FLOAT for i in (3, 5)},
-    **{F + f"x__half_time__mutmut_{i}": _FLOAT for i in (4, 6)},
-    F + "x__dimensionless__mutmut_9": "0.8 / one for 0.8 * one: one is an array of ones",
-    F + "x__stationarity__mutmut_4": "0.8 / one for 0.8 * one: one is an array of ones",
-    **{F + f"x__dimensionless__mutmut_{i}": "zeros_like / full_like(None, r): a 0-d array of the same r, "
-       "broadcast against gamma in _half_time" for i in (52, 61, 73)},
-    **{F + f"x__stationarity__mutmut_{i}": "another positive divisor (or a factor) sqrt(1 - r): _r_star uses "
-       "only the sign of psi on (0, 1)" for i in (24, 34, 35)},
-    F + "x__r_star__mutmut_16": "bisection bracket end 1 + 1e-9: a midpoint above 1 gives NaN, read as 'not below', "
-                                "so the bracket falls under 1 again; 60 halvings reach the same r*",
-    F + "x__r_star__mutmut_17": "bisection bracket end 2 - 1e-9: the first midpoint (1.0) gives NaN, read as "
-                                "'not below', hi = 1; 60 halvings reach the same r*",
-    F + "x__r_star__mutmut_20": "61 halvings for 60: after 60 the bracket (2^-60) is below one ulp of r*",
-    **{F + f"x__r_for_half_time__mutmut_{i}": "the capped-window Newton's start point, slope or stop test: the "
-       "same root, HIC moves <= 8e-14 relative (measured on 8 capped cases)" for i in (3, 4, 21, 23, 33, 51)},
-    **{F + f"x__fallback_one__mutmut_{i}": _DEAD_G0 for i in (3, 12, 14, 15, 16, 17, 18, 19, 34, 45, 47, 48, 49,
-                                                              50, 51, 52, 53, 54)},
-    **{F + f"x__fallback_one__mutmut_{i}": "the rise time is half_at(0.1) - half_at(0.9): the constant "
-       "(0.5 tau) cancels, any constant does" for i in (61, 62)},
-})
+if __package__:        # the extended set's equivalents (issue 27), one module per file's reasons
+    from tools.mutation_equivalents import EXTENDED
+else:
+    from mutation_equivalents import EXTENDED
+EQUIVALENT.update(EXTENDED)
 
 KILLED = {"killed", "timeout", "segfault"}
 # mutmut 3.8's exit-code meanings (mutmut.stats.status_by_exit_code), copied so that the module table
