@@ -271,7 +271,7 @@ def show_survivors(stage: Path) -> str:
         name = s.split()[0]
         r = subprocess.run([str(Path(sys.executable).with_name("mutmut")), "show", name], cwd=stage,
                            capture_output=True, text=True)
-        diff = [ln for ln in r.stdout.splitlines() if ln[:2] in ("- ", "+ ")]
+        diff = [ln for ln in r.stdout.splitlines() if ln[:1] in ("-", "+") and not ln.startswith(("---", "+++"))]
         out.append(f"== {s}\n" + "\n".join(diff))
     return "\n".join(out)
 

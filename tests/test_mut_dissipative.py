@@ -1,0 +1,85 @@
+"""Mutation-found gaps in engines/hertz/dissipative.py (issue 27 item 1): the public functions'
+defaults (g = 9.81, damping formula "exact", the note's fix text), the input checks' messages, the
+state outside [0, t_sep], a scene with another gravity, and the formula note's numbers. Oracle: the
+test's own scipy ODE of m x'' = m g - k x^1.5 (1 + alpha xdot) and its own root of e(alpha) = e."""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from scipy import optimize
+from scipy.integrate import solve_ivp
+
+from hertz_head_drop.engines.hertz import dissipative as D
+from hertz_head_drop.scenes import registry
+
+M, K, V0 = 1.2, 4.0e5, 2.4          # kg, N/m^1.5, m/s: a 9-month head dropped about 0.3 m
+
+
+def _ode(m, k, v0, alpha, g):
+    """(restitution, peak force N) of the test's own integration, contact ending at x = 0 or force = 0."""
+    rhs = lambda t, y: [y[1], g - k / m * max(y[0], 0.0) ** 1.5 * (1 + alpha * y[1])]  # noqa: E731
+    out = lambda t, y: y[0] if t > 0 else 1.0  # noqa: E731
+    out.terminal, out.direction = True, -1
+    stick = lambda t, y: 1 + alpha * y[1]  # noqa: E731
+    stick.terminal, stick.direction = True, -1
+    s = solve_ivp(rhs, (0, 1.0), [0.0, v0], events=[out, stick], rtol=1e-12, atol=[1e-15, 1e-13], method="DOP853",
+                  dense_output=True, max_step=1e-4)
+    x, v = s.sol(np.linspace(0.0, s.t[-1], 200001))
+    return -s.y[1, -1] / v0, float(np.max(k * np.clip(x, 0, None) ** 1.5 * (1 + alpha * v)))
+
+
+def _alpha_for_e(m, k, v0, e, g):
+    return optimize.brentq(lambda a: _ode(m, k, v0, a, g)[0] - e, 0.0, 5.0 * (1 - e) / v0, xtol=1e-12)
+
+
+def test_the_default_gravity_is_9_81():
+    alpha = 1.5 * (1 - 0.7) / V0
+    e_ode, f_ode = _ode(M, K, V0, alpha, 9.81)
+    assert D.restitution_of(M, K, V0, alpha) == pytest.approx(e_ode, rel=1e-8)
+    assert D.solve(M, K, V0, alpha).peak_force_N == pytest.approx(f_ode, rel=1e-8)   # the ODE's dense output on 2e5 samples
+    a = D.exact_alpha(M, K, V0, 0.7)
+    assert _ode(M, K, V0, a, 9.81)[0] == pytest.approx(0.7, abs=1e-8)
+    assert D.alpha_for(M, K, V0, 0.7) == pytest.approx(a, rel=1e-12)       # the default formula is exact
+
+
+def test_the_engine_default_formula_is_the_exact_root():
+    s = registry.drop("9mo", "aluminium", 0.3)
+    want = _alpha_for_e(s.mass_kg, s.stiffness_N_per_m1p5, s.v0_mps, 0.7, s.gravity_mps2)
+    assert D.DissipativeHertzEngine(restitution=0.7).alpha(s) == pytest.approx(want, rel=1e-7)
+
+
+def test_formula_restitutions_use_the_scenes_own_gravity():
+    moon = dataclasses.replace(registry.drop("9mo", "aluminium", 0.3), gravity_mps2=1.62)
+    (_, e), = D.formula_restitutions([moon], 0.7, "exact")
+    assert e == pytest.approx(0.7, abs=1e-9)
+    (_, e_hc), = D.formula_restitutions([moon], 0.7, "hunt_crossley")
+    want = _ode(moon.mass_kg, moon.stiffness_N_per_m1p5, moon.v0_mps, 1.5 * 0.3 / moon.v0_mps, 1.62)[0]
+    assert e_hc == pytest.approx(want, rel=1e-8)
+
+
+def test_the_formula_note_names_each_drops_achieved_e_and_the_default_fix():
+    scenes = [registry.drop("9mo", "aluminium", h) for h in (0.3, 0.6)]
+    note = D.formula_note(scenes, 0.7, "hunt_crossley")
+    es = [_ode(s.mass_kg, s.stiffness_N_per_m1p5, s.v0_mps, 1.5 * 0.3 / s.v0_mps, s.gravity_mps2)[0] for s in scenes]
+    assert f"{es[0]:.3f} at 0.3 m, {es[1]:.3f} at 0.6 m" in note
+    assert "damping_formula='exact' gives e = 0.7" in note
+    assert D.formula_note(scenes, 0.7, "exact") is None and D.formula_note(scenes, None, "flores") is None
+
+
+@pytest.mark.parametrize("args, word", [((-1.0, K, V0, 0.1, 9.81), "mass_kg"), ((M, 0.0, V0, 0.1, 9.81), "stiffness_N_per_m1p5"),
+                                        ((M, K, math.nan, 0.1, 9.81), "v0_mps"), ((M, K, V0, -0.1, 9.81), "alpha_s_per_m"),
+                                        ((M, K, V0, 0.1, -1.0), "gravity")])
+def test_each_bad_input_is_named(args, word):
+    with pytest.raises(ValueError, match=word):
+        D.solve(*args)
+
+
+def test_the_state_is_held_outside_the_contact():
+    imp = D.solve(M, K, V0, 0.05, 9.81)
+    x, v = imp.state([-1.0, 0.0])
+    assert x[0] == x[1] == 0.0 and v[0] == v[1] == V0
+    x, v = imp.state([imp.t_sep_s, imp.t_sep_s + 1.0])
+    assert x[0] == x[1] and v[0] == v[1] == pytest.approx(-imp.restitution * V0, rel=1e-12)
