@@ -83,3 +83,38 @@ def test_the_state_is_held_outside_the_contact():
     assert x[0] == x[1] == 0.0 and v[0] == v[1] == V0
     x, v = imp.state([imp.t_sep_s, imp.t_sep_s + 1.0])
     assert x[0] == x[1] and v[0] == v[1] == pytest.approx(-imp.restitution * V0, rel=1e-12)
+
+
+def test_the_engines_defaults_keep_gravity_and_its_name():
+    s = registry.drop("9mo", "aluminium", 0.3)
+    eng = D.DissipativeHertzEngine(restitution=0.7)
+    assert eng.name == "hertz_dissipative" and eng.contact_gravity is True
+    e = _ode(s.mass_kg, s.stiffness_N_per_m1p5, s.v0_mps, eng.alpha(s), 9.81)[0]
+    assert e == pytest.approx(0.7, abs=1e-8)
+    eq1 = D.DissipativeHertzEngine(restitution=0.7, contact_gravity=False)
+    assert eq1.name == "hertz_dissipative_eq1"
+    want = _alpha_for_e(s.mass_kg, s.stiffness_N_per_m1p5, s.v0_mps, 0.7, 0.0)    # paper Eq. 1: no gravity
+    assert eq1.alpha(s) == pytest.approx(want, rel=1e-7)
+
+
+def test_the_engines_bad_arguments_are_named():
+    with pytest.raises(ValueError, match="give exactly one of restitution or alpha_s_per_m"):
+        D.DissipativeHertzEngine()
+    with pytest.raises(ValueError, match="valid: exact, hunt_crossley, lankarani_nikravesh, flores"):
+        D.DissipativeHertzEngine(restitution=0.7, damping_formula="nope")
+
+
+def test_the_force_law_is_zero_off_the_surface():
+    imp = D.solve(M, K, V0, 0.05, 9.81)
+    assert imp.force(-1e-3, 0.0) == 0.0 and imp.force(-1e-3, -1.0) == 0.0
+    assert imp.force(1e-3, -0.5) == pytest.approx(K * 1e-3 ** 1.5 * (1 - 0.05 * 0.5), rel=1e-14)
+    assert imp.force(1e-3, -100.0) == 0.0        # 1 + alpha v < 0: the surface does not pull
+
+
+def test_the_record_fields_are_the_impacts():
+    imp = D.solve(M, K, V0, 0.05, 9.81)
+    rec = D.dissipation_record(imp, 0.7, "exact")
+    assert rec == {"coefficient_of_restitution": imp.restitution, "requested_restitution": 0.7,
+                   "damping_formula": "exact", "damping_alpha_s_per_m": 0.05,
+                   "residual_compression_mm": imp.x_sep_m * 1e3, "contact_ends_by": imp.ends_by,
+                   "dissipated_energy_J": imp.dissipated_J}

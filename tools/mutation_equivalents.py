@@ -6,6 +6,7 @@ from __future__ import annotations
 
 # extended set (issue 27; tools/mutation_stage.py --set extended), measured 2026-12-17
 F = "hertz_head_drop.engines.hertz.fast."
+D = "hertz_head_drop.engines.hertz.dissipative."
 _FLOAT = "asarray without dtype=float: every caller passes float arrays"
 _DEAD_G0 = "the g == 0 branch of the fallback: the fallback needs 1 - 2.5 g/A < 0.05, so g > 0 there"
 EXTENDED = {
@@ -29,4 +30,9 @@ EXTENDED = {
                                                               50, 51, 52, 53, 54)},
     **{F + f"x__fallback_one__mutmut_{i}": "the rise time is half_at(0.1) - half_at(0.9): the constant "
        "(0.5 tau) cancels, any constant does" for i in (61, 62)},
+    # engines/hertz/dissipative.py (a 1/8 sample)
+    D + "x_exact_alpha__mutmut_63": "brentq's default maxiter (100) for 200: Brent stops at xtol 1e-14/v0 within "
+                                    "46 iterations at most (measured: v0 0.5-6.3 m/s, e 0.2-0.999, g 0 and 9.81)",
+    D + "xǁDissipativeImpactǁstate__mutmut_10": "asarray without dtype=float: np.clip to float bounds makes float times "
+                                                 "of any numeric input",
 }
