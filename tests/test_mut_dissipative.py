@@ -69,12 +69,15 @@ def test_the_formula_note_names_each_drops_achieved_e_and_the_default_fix():
     assert D.formula_note(scenes, 0.7, "exact") is None and D.formula_note(scenes, None, "flores") is None
 
 
-@pytest.mark.parametrize("args, word", [((-1.0, K, V0, 0.1, 9.81), "mass_kg"), ((M, 0.0, V0, 0.1, 9.81), "stiffness_N_per_m1p5"),
-                                        ((M, K, math.nan, 0.1, 9.81), "v0_mps"), ((M, K, V0, -0.1, 9.81), "alpha_s_per_m"),
-                                        ((M, K, V0, 0.1, -1.0), "gravity")])
-def test_each_bad_input_is_named(args, word):
-    with pytest.raises(ValueError, match=word):
+@pytest.mark.parametrize("args, words", [((-1.0, K, V0, 0.1, 9.81), "mass_kg must be finite and > 0, got -1.0"),
+                                         ((M, 0.0, V0, 0.1, 9.81), "stiffness_N_per_m1p5 must be finite and > 0, got 0.0"),
+                                         ((M, K, math.nan, 0.1, 9.81), "v0_mps must be finite and > 0, got nan"),
+                                         ((M, K, V0, -0.1, 9.81), "damping alpha_s_per_m must be finite and >= 0, got -0.1"),
+                                         ((M, K, V0, 0.1, -1.0), "gravity during contact must be finite and >= 0, got -1.0")])
+def test_each_bad_input_is_named(args, words):
+    with pytest.raises(ValueError) as e:
         D.solve(*args)
+    assert str(e.value) == "hertz: " + words
 
 
 def test_the_state_is_held_outside_the_contact():
@@ -118,3 +121,12 @@ def test_the_record_fields_are_the_impacts():
                    "damping_formula": "exact", "damping_alpha_s_per_m": 0.05,
                    "residual_compression_mm": imp.x_sep_m * 1e3, "contact_ends_by": imp.ends_by,
                    "dissipated_energy_J": imp.dissipated_J}
+
+
+@pytest.mark.parametrize("e", [0.3, 0.7, 0.95])
+def test_the_dissipated_energy_is_the_lost_kinetic_energy(e):
+    """Contact starts and ends at x = 0, so gravity's work over it is zero and the energy balance
+    gives the dissipated energy in closed form: (1/2) m v0^2 (1 - e^2)."""
+    imp = D.solve(M, K, V0, D.exact_alpha(M, K, V0, e, 9.81), 9.81)
+    assert imp.ends_by == "x=0"
+    assert imp.dissipated_J == pytest.approx(0.5 * M * V0 ** 2 * (1 - imp.restitution ** 2), rel=1e-10)
