@@ -126,3 +126,108 @@ def test_a_non_uniform_record_is_resampled_on_its_median_step():
     g = P.grade_pulse(p, t[keep], a[keep], 0.254, filtered=True)
     assert g["sample_rate_hz"] == pytest.approx(1e5, rel=1e-9)
     assert g["peak_resultant_g"] == 235.0
+
+
+# -- calibration/protocols.py -------------------------------------------------------------------
+G = 9.81
+
+
+def _peak_g(m, k, h):
+    """Exact elastic peak (g) with gravity: the energy balance's root d, then a = k d^1.5 / m."""
+    v0 = math.sqrt(2 * G * h)
+    d = _brent(lambda d: 0.4 * k / m * d ** 2.5 - G * d - 0.5 * v0 ** 2, 1e-12, 100.0)
+    return k / m * d ** 1.5 / G
+
+
+def _brent(f, lo, hi):
+    from scipy import optimize
+    return optimize.brentq(f, lo, hi, xtol=1e-15, rtol=1e-14, maxiter=500)
+
+
+def _k_for(m, peak, h):
+    return math.exp(_brent(lambda lk: _peak_g(m, math.exp(lk), h) - peak, math.log(1e2), math.log(1e9)))
+
+
+def _time_above_ms(m, k, h, level_g):
+    """The test's own ODE of m x'' = m g - k x^1.5 with events where k x^1.5 / m crosses level g."""
+    from scipy.integrate import solve_ivp
+    up = lambda t, y: k / m * max(y[0], 0) ** 1.5 - level_g * G  # noqa: E731
+    top = lambda t, y: y[1]  # noqa: E731
+    top.terminal, top.direction = True, -1
+    s = solve_ivp(lambda t, y: [y[1], G - k / m * max(y[0], 0) ** 1.5], (0, 1), [0.0, math.sqrt(2 * G * h)],
+                  events=[up, top], rtol=1e-12, atol=1e-15, method="DOP853")
+    if not len(s.t_events[0]):
+        return 0.0
+    return 2 * (s.t_events[1][0] - s.t_events[0][0]) * 1e3      # the elastic pulse is symmetric about its peak
+
+
+def test_protocol_names_are_normalised_and_an_unknown_one_is_refused():
+    assert CP.get(" Hybrid2-50M ").name == "hybrid2_50m"
+    with pytest.raises(CP.ProtocolError) as e:
+        CP.get("nope")
+    assert str(e.value) == ("unknown --protocol 'nope'; valid: hybrid3_50m, hybrid2_50m, q3s_frontal, q3s_lateral, "
+                            "loyd_infant (or --protocol list)")
+
+
+def test_the_table_is_read_as_the_cfr_states_it():
+    p = CP.get("hybrid2_50m")          # 49 CFR 572.6: 10 in drop, 210-260 g, > 100 g for 0.9-1.5 ms, lateral <= 10 g
+    assert (p.heights_m, p.height_tol_m, p.peak_low_g, p.peak_high_g, p.unimodal, p.ringing_max_frac) == \
+        ((0.254,), None, 210.0, 260.0, True, None)
+    assert (p.duration_level_g, p.duration_min_ms, p.duration_max_ms, p.offaxis_axis, p.offaxis_max_g, p.cfc) == \
+        (100.0, 0.9, 1.5, "lateral", 10.0, 1000.0)
+    q = CP.get("q3s_frontal")          # 49 CFR 572.212(b): 376.0 +- 1.0 mm
+    assert (q.heights_m, q.height_tol_m, q.ringing_max_frac) == ((0.376,), 0.001, 0.1)
+    assert CP.get("loyd_infant").uses_subject_corridor and not p.uses_subject_corridor
+    assert CP.get("loyd_infant").heights_m == (0.15, 0.3) and CP.get("loyd_infant").unimodal is False
+    assert p.corridor(0.254) == (210.0, 260.0, "49 CFR 572.6: 210-260 g")
+
+
+def test_an_age_group_corridor_needs_a_subject():
+    with pytest.raises(CP.ProtocolError) as e:
+        CP.get("loyd_infant").corridor(0.3)
+    assert str(e.value) == ("--protocol loyd_infant: the corridor is an age group's (test mean +- 1 SD); "
+                            "give --subject (neonate, 5mo, 9mo, 11mo)")
+
+
+@pytest.mark.parametrize("level_g", [50.0, 100.0, 150.0, 400.0])
+def test_time_at_or_above_a_level_against_the_ode(level_g):
+    m, k, h = 4.54, 2.0e7, 0.254
+    want = _time_above_ms(m, k, h, level_g)
+    assert CP.hertz_time_at_or_above_ms(m, k, h, level_g) == pytest.approx(want, rel=1e-8, abs=1e-12)
+    if level_g == 400.0:
+        assert want == 0.0 and _peak_g(m, k, h) < 400.0
+
+
+def test_the_peak_and_its_k_against_the_energy_balance():
+    assert CP.hertz_peak_g(4.54, 2.0e7, 0.254) == pytest.approx(_peak_g(4.54, 2.0e7, 0.254), rel=1e-10)
+    assert CP.k_for_peak(4.54, 235.0, 0.254) == pytest.approx(_k_for(4.54, 235.0, 0.254), rel=1e-9)
+
+
+def test_duration_rule_reach_rows():
+    p = CP.get("hybrid2_50m")
+    (row,) = CP.duration_rule_reach(p, 4.54)
+    assert (row["height_m"], row["corridor_low_g"], row["corridor_high_g"]) == (0.254, 210.0, 260.0)
+    for end, peak in (("low", 210.0), ("high", 260.0)):
+        want = _time_above_ms(4.54, _k_for(4.54, peak, 0.254), 0.254, 100.0)
+        assert row[f"duration_at_{end}_ms"] == pytest.approx(want, rel=1e-7)
+    assert row["duration_min_ms"] <= min(row["duration_at_low_ms"], row["duration_at_high_ms"])
+    assert row["duration_max_ms"] >= max(row["duration_at_low_ms"], row["duration_at_high_ms"])
+    assert row["reachable"] is bool(row["duration_max_ms"] >= 0.9 and row["duration_min_ms"] <= 1.5)
+    assert CP.duration_rule_reach(CP.get("hybrid3_50m")) is None
+
+
+def test_corridor_middle_k_is_the_geometric_mean_of_each_heights_middle():
+    p = CP.get("loyd_infant")
+    k, rows = CP.corridor_middle_k(p, 0.534, "neonate")
+    mids = []
+    for r in rows:
+        lo, hi = r["corridor_low_g"], r["corridor_high_g"]
+        mids.append(_k_for(0.534, 0.5 * (lo + hi), r["height_m"]))
+        assert r["k_low_N_per_m1p5"] == pytest.approx(_k_for(0.534, lo, r["height_m"]), rel=1e-9)
+        assert r["k_high_N_per_m1p5"] == pytest.approx(_k_for(0.534, hi, r["height_m"]), rel=1e-9)
+        assert r["k_mid_N_per_m1p5"] == pytest.approx(mids[-1], rel=1e-9)
+    assert [r["height_m"] for r in rows] == [0.15, 0.3]
+    assert k == pytest.approx(math.sqrt(mids[0] * mids[1]), rel=1e-9)
+    with pytest.raises(CP.ProtocolError) as e:
+        CP.corridor_middle_k(p, -1.0, "neonate")
+    assert str(e.value) == "--mass -1.0: give the head's mass in kg (> 0), e.g. --mass 4.54"
