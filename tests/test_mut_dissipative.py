@@ -123,10 +123,11 @@ def test_the_record_fields_are_the_impacts():
                    "dissipated_energy_J": imp.dissipated_J}
 
 
+@pytest.mark.parametrize("v0", [0.5, V0])
 @pytest.mark.parametrize("e", [0.3, 0.7, 0.95])
-def test_the_dissipated_energy_is_the_lost_kinetic_energy(e):
+def test_the_dissipated_energy_is_the_lost_kinetic_energy(e, v0):
     """Contact starts and ends at x = 0, so gravity's work over it is zero and the energy balance
     gives the dissipated energy in closed form: (1/2) m v0^2 (1 - e^2)."""
-    imp = D.solve(M, K, V0, D.exact_alpha(M, K, V0, e, 9.81), 9.81)
+    imp = D.solve(M, K, v0, D.exact_alpha(M, K, v0, e, 9.81), 9.81)
     assert imp.ends_by == "x=0"
-    assert imp.dissipated_J == pytest.approx(0.5 * M * V0 ** 2 * (1 - imp.restitution ** 2), rel=1e-10)
+    assert imp.dissipated_J == pytest.approx(0.5 * M * v0 ** 2 * (1 - imp.restitution ** 2), rel=1e-10)
