@@ -231,3 +231,59 @@ def test_corridor_middle_k_is_the_geometric_mean_of_each_heights_middle():
     with pytest.raises(CP.ProtocolError) as e:
         CP.corridor_middle_k(p, -1.0, "neonate")
     assert str(e.value) == "--mass -1.0: give the head's mass in kg (> 0), e.g. --mass 4.54"
+
+
+# -- compare/protocols.py: the duration rule's edges, the verdict word, the Hertz reference -----
+def _duration(a_g, level=100.0):
+    """grade_pulse's time at or above the hybrid II level (100 g) of samples a_g at DT."""
+    p = CP.get("hybrid2_50m")
+    t = np.arange(len(a_g)) * DT
+    g = P.grade_pulse(p, t, np.asarray(a_g, float), 0.254, filtered=True)
+    return {x["rule"]: x for x in g["rules"]}["time_at_or_above_100g"]["measured"]
+
+
+def test_duration_edges_by_hand():
+    ms = DT * 1e3
+    assert _duration([0, 50, 90, 50, 0, 0]) == 0.0                          # the peak is below the level
+    assert _duration([0, 50, 100, 100, 100, 50, 0, 0]) == pytest.approx(2 * ms, rel=1e-12)   # a plateau at it
+    # a shoulder at the level: the stretch starts at its first sample (>=), 100 -> 200 -> 100 back
+    assert _duration([0, 100, 100, 200, 300, 200, 100, 0, 0]) == pytest.approx(5 * ms, rel=1e-12)
+    assert _duration([0, 60, 140, 220, 150, 70, 0, 0]) == pytest.approx(
+        (4 + 50 / 80) * ms - (1 + 40 / 80) * ms, rel=1e-12)               # both crossings interpolated: 3.125 dt
+    assert _duration([200, 150, 50, 0, 0]) == pytest.approx((1 + 50 / 100) * ms, rel=1e-12)   # starts above
+    assert _duration([0, 0, 50, 150, 200]) == pytest.approx((4 - (2 + 50 / 100)) * ms, rel=1e-12)  # ends above
+
+
+def test_the_verdict_word():
+    rec = {"passed": True, "not_graded": []}
+    assert P.verdict_word(rec) == "PASS" and P.verdict_word(rec, passed=False) == "FAIL"
+    rec = {"passed": False, "not_graded": ["lateral_component", "ringing_after_pulse"]}
+    assert P.verdict_word(rec) == "FAIL on the graded rules; not graded: lateral_component, ringing_after_pulse"
+    assert P.verdict_word(rec, passed=True).startswith("PASS on the graded rules")
+
+
+def test_hertz_reference_records_against_the_energy_balance():
+    p = CP.get("hybrid3_50m")
+    ref = P.hertz_reference(p, 4.54, radius_m=0.1)
+    (row,) = ref["per_height"]
+    lo, hi = 225.0, 275.0
+    for w, exact in (("low", lo), ("mid", 250.0), ("high", hi)):
+        assert row[f"cfc_peak_change_at_k_{w}_pct"] == pytest.approx(
+            (row[f"filtered_peak_at_k_{w}_g"] / exact - 1) * 100, rel=1e-6, abs=1e-9)
+        assert row[f"E_star_{w}_Pa"] == pytest.approx(0.75 * row[f"k_{w}_N_per_m1p5"] / math.sqrt(0.1), rel=1e-12)
+    k_mid = _k_for(4.54, 250.0, 0.376)
+    assert row["k_mid_N_per_m1p5"] == pytest.approx(k_mid, rel=1e-9)
+    # pulse width = twice the time to the maximum compression, by the test's own ODE
+    from scipy.integrate import solve_ivp
+    top = lambda t, y: y[1]  # noqa: E731
+    top.terminal, top.direction = True, -1
+    s = solve_ivp(lambda t, y: [y[1], G - k_mid / 4.54 * max(y[0], 0) ** 1.5], (0, 1), [0.0, math.sqrt(2 * G * 0.376)],
+                  events=[top], rtol=1e-12, atol=1e-15, method="DOP853")
+    assert row["pulse_width_mid_ms"] == pytest.approx(2e3 * s.t_events[0][0], rel=1e-8)
+    assert (ref["radius_m"], ref["mass_kg"], ref["protocol"], ref["cfc"]) == (0.1, 4.54, "hybrid3_50m", 1000.0)
+    assert ref["law"] == "m x'' = m g - k x^1.5 (elastic, gravity during contact; engines.hertz)"
+    assert ref["k_mid_rule"] == "the k of the corridor's middle"
+    assert ref["E_star_mid_Pa"] == pytest.approx(0.75 * ref["k_mid_N_per_m1p5"] / math.sqrt(0.1), rel=1e-12)
+    two = P.hertz_reference(CP.get("loyd_infant"), 0.534, subject="neonate")
+    assert two["k_mid_rule"] == "geometric mean over the heights of each height's corridor-middle k"
+    assert "E_star_mid_Pa" not in two and two["radius_m"] is None
