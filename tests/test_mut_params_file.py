@@ -1,0 +1,89 @@
+"""Mutation-found gaps in calibration/params_file.py (issue 27 item 1): each extrapolation note word
+for word and at the edges of its tolerance (heights 1e-9 relative, timestep 1e-9, mass 1e-6), the
+warning that carries it, and the reader's messages for a missing file, bad JSON and a foreign engine."""
+from __future__ import annotations
+
+import json
+import warnings
+
+import pytest
+
+from hertz_head_drop.calibration import params_file as pf
+from hertz_head_drop.scenes import registry
+from hertz_head_drop.scenes.scene import EngineSettings
+
+
+def _scene(h=0.3, dt=1e-4):
+    return registry.drop("9mo", "aluminium", h, settings=EngineSettings(timestep_s=dt))
+
+
+def _doc(**kw):
+    s = _scene()
+    d = {"heights_m": [0.15, 0.3, 0.6], "timestep_s": 1e-4, "mass_kg": s.mass_kg, "surface": "aluminium"}
+    d.update(kw)
+    return d
+
+
+def test_heights_inside_at_the_edges_and_outside_word_for_word():
+    assert pf.extrapolation_notes(_doc(), _scene(0.6 * (1 + 5e-10))) == []
+    assert pf.extrapolation_notes(_doc(), _scene(0.15 * (1 - 5e-10))) == []
+    assert pf.extrapolation_notes(_doc(), _scene(1.0)) == [
+        "height 1 m lies outside the file's tuned heights (0.15-0.6 m); its achieved errors do not cover it: "
+        "re-export with --heights including it"]
+    assert len(pf.extrapolation_notes(_doc(), _scene(0.6 * (1 + 3e-9)))) == 1
+    assert len(pf.extrapolation_notes(_doc(), _scene(0.15 * (1 - 3e-9)))) == 1
+
+
+def test_a_one_height_file_covers_that_height_only():
+    one = _doc(heights_m=[0.3, 0.3])
+    assert pf.extrapolation_notes(one, _scene(0.3 * (1 + 5e-10))) == []
+    assert pf.extrapolation_notes(one, _scene(0.31)) == [
+        "height 0.31 m lies outside the file's tuned heights (0.3 m only); its achieved errors do not cover it: "
+        "re-export with --heights including it"]
+    assert pf.extrapolation_notes(_doc(heights_m=[]), _scene(1.7)) == []
+
+
+def test_timestep_mass_and_surface_notes_word_for_word_and_their_tolerances():
+    s = _scene()
+    assert pf.extrapolation_notes(_doc(timestep_s=1e-4 * (1 + 5e-10)), s) == []
+    assert pf.extrapolation_notes(_doc(timestep_s=2e-4), s) == [
+        "timestep 0.0001 s differs from the file's tuned timestep 0.0002 s; the contact law holds only there: "
+        "use --timestep 0.0002 or re-export at 0.0001"]
+    assert pf.extrapolation_notes(_doc(mass_kg=s.mass_kg * (1 + 5e-7)), s) == []
+    assert pf.extrapolation_notes(_doc(mass_kg=2.0), s) == [
+        f"head mass {s.mass_kg:g} kg differs from the file's 2 kg (the engine's mass rule is applied, but the fit "
+        "was not made at this mass)"]
+    assert len(pf.extrapolation_notes(_doc(mass_kg=s.mass_kg * (1 + 3e-6)), s)) == 1
+    assert pf.extrapolation_notes(_doc(surface="concrete"), s) == ["surface 'aluminium' differs from the file's 'concrete'"]
+    assert pf.extrapolation_notes({"heights_m": None}, s) == []        # nothing recorded: nothing to compare
+
+
+def test_warn_extrapolation_issues_each_note_with_the_file_name():
+    s = _scene(1.0)
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        notes = pf.warn_extrapolation(_doc(surface="concrete"), s, "p.json")
+    assert len(notes) == 2 and [str(x.message) for x in w] == [f"p.json: {n}" for n in notes]
+    assert all(x.category is pf.ExtrapolationWarning for x in w)
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        pf.warn_extrapolation(_doc(surface="concrete"), _scene())
+    assert str(w[0].message) == "parameter file: surface 'aluminium' differs from the file's 'concrete'"
+
+
+def test_reader_messages(tmp_path):
+    with pytest.raises(pf.ParamsFileError) as e:
+        pf.load(tmp_path / "none.json")
+    assert str(e.value).startswith(f"parameter file {str(tmp_path / 'none.json')!r} not found; ")
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"engine": "mujoco",\n "mass_kg": }')
+    with pytest.raises(pf.ParamsFileError) as e:
+        pf.load(bad)
+    assert str(e.value).startswith(f"{bad}: not valid JSON (line 2, column 13: Expecting value); ")
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({"engine": "bullet3"}))
+    with pytest.raises(pf.ParamsFileError) as e:
+        pf.load(other)
+    assert str(e.value) == (f"{other}: 'engine' is 'bullet3', expected one of {', '.join(pf.exporting_engines())}; "
+                            "is this a file written by calibration/export.py?")
+    assert "mujoco" in pf.exporting_engines() and "pybullet" in pf.exporting_engines()
