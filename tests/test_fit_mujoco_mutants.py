@@ -20,7 +20,7 @@ from tests.test_claims_engines import DT, G, GAP, _errors, _scene, hertz_ode, mj
 mujoco = require("mujoco")
 
 from hertz_head_drop.engines.base import EngineError  # noqa: E402
-from hertz_head_drop.engines.mujoco import fit  # noqa: E402
+from hertz_head_drop.engines.mujoco import fit, timestep_search  # noqa: E402
 from hertz_head_drop.engines.mujoco.drop import MujocoEngine, impedance  # noqa: E402
 from hertz_head_drop.scenes import registry  # noqa: E402
 from hertz_head_drop.scenes.scene import DropScene, EngineSettings  # noqa: E402
@@ -459,7 +459,7 @@ def test_documented_defaults():
     d = {k: v.default for k, v in inspect.signature(fit.calibrate).parameters.items()}
     assert (d["heights_m"], d["max_rollouts"], d["fit_shape"], d["tol_pct"], d["nthread"], d["dissipation"]) == (
         None, 100, True, None, 1, None)
-    assert inspect.signature(fit.max_timestep_within).parameters["tol_pct"].default == 1.0
+    assert inspect.signature(timestep_search.max_timestep_within).parameters["tol_pct"].default == 1.0
     t = inspect.signature(fit.tuned).parameters
     assert (t["restitution"].default, t["damping_formula"].default) == (None, "exact")
 
@@ -467,13 +467,13 @@ def test_documented_defaults():
 # ------------------------------------------------------------------------------ scene_for
 def test_scene_for_carries_the_calibration():
     cal = hand_cal()
-    sc = fit.scene_for(cal, 0.45)
+    sc = timestep_search.scene_for(cal, 0.45)
     assert isinstance(sc, DropScene) and sc.name == "P15F_0.45m" and sc.height_m == 0.45
     assert (sc.head.name, sc.mass_kg, sc.head.radius_m, sc.stiffness_N_per_m1p5) == ("P15F", 0.8, 0.07, 2.0e5)
     assert sc.surface.name == "steel" and sc.surface.radius_m == math.inf and sc.gravity_mps2 == 9.81
     st = sc.settings
     assert (st.timestep_s, st.integrator, st.solver, st.cone, st.condim) == (2e-4, "rk4", "CG", "pyramidal", 3)
-    sc2 = fit.scene_for(cal, 1, 5e-5, gravity_mps2=9.5)
+    sc2 = timestep_search.scene_for(cal, 1, 5e-5, gravity_mps2=9.5)
     assert sc2.settings.timestep_s == 5e-5 and sc2.gravity_mps2 == 9.5 and sc2.name == "P15F_1m"
 
 
@@ -498,7 +498,7 @@ def _own_worst(cal, dt, heights):
 @pytest.mark.parametrize("grid, heights", [([4e-4, 5e-5, 2e-3, 1e-4], [0.15, 0.6]),
                                            ([8e-4, 1e-4, 4e-4, 2e-4, 5e-5], None)])
 def test_max_timestep_rows_are_the_own_loop(cal03, grid, heights):
-    r = fit.max_timestep_within(cal03, grid=grid, heights_m=heights)      # grid unsorted: rows come back sorted
+    r = timestep_search.max_timestep_within(cal03, grid=grid, heights_m=heights)      # grid unsorted: rows come back sorted
     hs = heights or [0.3]
     assert r["heights_m"] == hs and r["calibrated_at_s"] == DT and r["tol_pct"] == 1.0
     assert [g["timestep_s"] for g in r["grid"]] == sorted(grid)
@@ -514,7 +514,7 @@ def test_max_timestep_rows_are_the_own_loop(cal03, grid, heights):
     # documented rule: the largest dt such that it and every finer one is within tol
     for tol in sorted({o["peak_accel_g"] for o in own.values()} | {max(o.values()) for o in own.values()}):
         for tol_pct in (tol * 0.999, tol * 1.001):                  # just below / above each measured error
-            rr = fit.max_timestep_within(cal03, tol_pct, grid=grid, heights_m=heights)
+            rr = timestep_search.max_timestep_within(cal03, tol_pct, grid=grid, heights_m=heights)
             want, want_all = None, None
             for dt in sorted(own):
                 if own[dt]["peak_accel_g"] > tol_pct:
@@ -530,7 +530,7 @@ def test_max_timestep_rows_are_the_own_loop(cal03, grid, heights):
 
 def test_max_timestep_default_grid(cal03):
     """Documented default: 24 log-spaced values 1e-5..2e-3 s."""
-    ts = [g["timestep_s"] for g in fit.max_timestep_within(cal03)["grid"]]
+    ts = [g["timestep_s"] for g in timestep_search.max_timestep_within(cal03)["grid"]]
     assert len(ts) == 24 and ts[0] == pytest.approx(1e-5, rel=1e-12) and ts[-1] == pytest.approx(2e-3, rel=1e-12)
     np.testing.assert_allclose(np.diff(np.log(ts)), math.log(200) / 23, rtol=1e-9)
 
@@ -539,7 +539,7 @@ def test_max_timestep_failed_runs_are_infinite():
     cal = hand_cal(subject="neonate", solref=TUNNEL[0], solimp=TUNNEL[1], mass_kg=0.534, radius_m=0.0575,
                    stiffness_N_per_m1p5=177905.2, timestep_s=DT, integrator="implicitfast", solver="Newton",
                    cone="elliptic", condim=1)
-    r = fit.max_timestep_within(cal, grid=[1e-4, 2e-4])
+    r = timestep_search.max_timestep_within(cal, grid=[1e-4, 2e-4])
     assert (r["max_timestep_s"], r["max_timestep_all_metrics_s"], r["limited_by_grid"]) == (None, None, False)
     assert r["heights_m"] == [0.3]
     for row in r["grid"]:

@@ -27,7 +27,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from hertz_head_drop.engines.base import TargetsReport
+from hertz_head_drop.engines.base import TargetsReport, scene_heights
 from hertz_head_drop.engines.pybullet import fit as pf
 from hertz_head_drop.engines.pybullet.scheduled import scheduled
 from hertz_head_drop.scenes.defaults import DEFAULT_TIMESTEP_S
@@ -135,7 +135,7 @@ def pasted_urdf(groups, timestep_s: float = DEFAULT_TIMESTEP_S) -> list[dict]:
     out = []
     for scenes in groups:
         base = scenes[0]
-        hs = pf.scene_heights(scenes)
+        hs = scene_heights(scenes)
         cal = pf.calibrate(base, heights_m=hs, timestep_s=timestep_s, criterion="curve_lsq")
         K, C = cal.params["contactStiffness"], cal.params["contactDamping"]
         eng = PybulletEngine(contact_stiffness=K, contact_damping=C)
