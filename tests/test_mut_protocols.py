@@ -287,3 +287,34 @@ def test_hertz_reference_records_against_the_energy_balance():
     two = P.hertz_reference(CP.get("loyd_infant"), 0.534, subject="neonate")
     assert two["k_mid_rule"] == "geometric mean over the heights of each height's corridor-middle k"
     assert "E_star_mid_Pa" not in two and two["radius_m"] is None
+
+
+def _grade(name, a_g, filtered=True, dt=DT):
+    p = CP.get(name)
+    t = np.arange(len(a_g)) * dt
+    return P.grade_pulse(p, t, np.asarray(a_g, float), p.heights_m[0], filtered=filtered)
+
+
+def test_no_sampling_note_at_or_above_ten_times_cfc():
+    t = np.arange(400) * 8e-5                                      # 12.5 kHz, unfiltered: no note
+    a = 250.0 * np.clip(np.sin(np.pi * t / 3e-3), 0, None) * (t < 3e-3)
+    assert _grade("hybrid3_50m", a, filtered=False, dt=8e-5)["notes"] == []
+    assert _grade("hybrid3_50m", a[::1], filtered=False, dt=1e-4)["notes"] == []     # exactly 10 kHz
+
+
+def test_a_trough_at_exactly_ten_percent_does_not_end_the_pulse():
+    # 25 g = 10 % of 250 g is not below 10 %: the pulse goes on to the 0 at index 6; ringing is then 0
+    g = _grade("hybrid3_50m", [0, 100, 250, 25, 30, 20, 0, 0, 0, 0])
+    ring = {x["rule"]: x for x in g["rules"]}["ringing_after_pulse"]
+    assert ring["measured"] == 0.0
+    g = _grade("hybrid3_50m", [0, 100, 250, 24, 30, 20, 0, 0, 0, 0])            # below 10 %: ends there
+    ring = {x["rule"]: x for x in g["rules"]}["ringing_after_pulse"]
+    assert ring["measured"] == pytest.approx(30 / 250 * 100, rel=1e-12)
+
+
+def test_a_second_mode_rising_at_the_end_of_the_record_counts():
+    g = _grade("hybrid2_50m", [0, 100, 235, 150, 94, 94, 129, 141])     # ends on a 141 g top: prominence 47 g
+    uni = {x["rule"]: x for x in g["rules"]}["unimodal"]
+    assert uni["note"] == "2 mode(s)" and uni["measured"] == pytest.approx((141 - 94) / 235 * 100, rel=1e-12)
+    off = {x["rule"]: x for x in g["rules"]}["lateral_component"]
+    assert off["unit"] == "g"

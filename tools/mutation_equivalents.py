@@ -7,6 +7,7 @@ from __future__ import annotations
 # extended set (issue 27; tools/mutation_stage.py --set extended), measured 2026-12-17
 F = "hertz_head_drop.engines.hertz.fast."
 D = "hertz_head_drop.engines.hertz.dissipative."
+CPR = "hertz_head_drop.compare.protocols."
 _FLOAT = "asarray without dtype=float: every caller passes float arrays"
 _DEAD_G0 = "the g == 0 branch of the fallback: the fallback needs 1 - 2.5 g/A < 0.05, so g > 0 there"
 EXTENDED = {
@@ -35,4 +36,10 @@ EXTENDED = {
                                     "46 iterations at most (measured: v0 0.5-6.3 m/s, e 0.2-0.999, g 0 and 9.81)",
     D + "xǁDissipativeImpactǁstate__mutmut_10": "asarray without dtype=float: np.clip to float bounds makes float times "
                                                  "of any numeric input",
+    D + "x_solve__mutmut_76": "event direction -2 for -1: solve_ivp uses only the sign of direction",
+    # compare/protocols.py (a 1/6 sample of the grading and reference functions)
+    CPR + "x__uniform__mutmut_47": "asarray without dtype=float: np.interp returns floats of any numeric channel",
+    CPR + "x_grade_pulse__mutmut_90": "trough test res < previous for <=: the first trough below 10 % always has a "
+                                      "strictly higher predecessor (a plateau's first sample is reached from above), "
+                                      "so both pick the same i_end",
 }
