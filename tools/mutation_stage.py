@@ -191,6 +191,18 @@ def run_module(d: Path, every: int = 1, offset: int = 0) -> dict:
     return rec
 
 
+def _print_core(d: Path, score: Path, env: str) -> None:
+    """The commands that run the core set's sample in its stage ``d`` (docs/development.md)."""
+    quoted = " ".join(f"'{m}'" for m in MUTANTS)
+    print(f"core set staged in {d}; now run:\n"
+          f"  cd {d} && export {env}\n"
+          f"  mutmut run --max-children 2 'hertz_head_drop.engines.metrics.x_hic__mutmut_1'   # makes every mutant\n"
+          f"  mutmut run --max-children 2 $(python {score} names --offset 1)      # the sample (docs/development.md), ~15 min\n"
+          f"  python {score} recheck --offset 1 --tests tests/test_fit_pybullet_mutants.py tests/test_dissipation.py\n"
+          f"  python {score} score --offset 1\n"
+          f"or every core mutant (hours on 2 cores):\n  mutmut run --max-children 2 {quoted}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
     ap.add_argument("dest", type=Path, help="the stage directory (replaced)")
@@ -218,15 +230,7 @@ def main(argv=None) -> int:
     score = ROOT / "tools" / "mutation_score.py"
     env = " ".join(f"{k}={v}" for k, v in ENV.items())
     if a.set in ("core", "all") or (a.set is None and not a.modules):
-        d = stage(a.dest / "core" if a.set == "all" else a.dest)
-        quoted = " ".join(f"'{m}'" for m in MUTANTS)
-        print(f"core set staged in {d}; now run:\n"
-              f"  cd {d} && export {env}\n"
-              f"  mutmut run --max-children 2 'hertz_head_drop.engines.metrics.x_hic__mutmut_1'   # makes every mutant\n"
-              f"  mutmut run --max-children 2 $(python {score} names --offset 1)      # the sample (docs/development.md), ~15 min\n"
-              f"  python {score} recheck --offset 1 --tests tests/test_fit_pybullet_mutants.py tests/test_dissipation.py\n"
-              f"  python {score} score --offset 1\n"
-              f"or every core mutant (hours on 2 cores):\n  mutmut run --max-children 2 {quoted}")
+        _print_core(stage(a.dest / "core" if a.set == "all" else a.dest), score, env)
     failed = []
     for m in mods:
         d = stage_module(a.dest, m, a.functions.split(",") if a.functions else None)
