@@ -278,8 +278,8 @@ def show_survivors(stage: Path) -> str:
 
 def modules_table(dest: Path) -> tuple[str, float]:
     """The per-module table of the module stages under ``dest`` (Markdown) and the worst score (%)."""
-    lines = ["| module | mutants | run | killed | of which in a fresh process | equivalent | survived (not equivalent) | "
-             "no tests | not run | score | wall time |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| module | mutants | sample | run | killed | of which in a fresh process | equivalent | survived (not equivalent) | "
+             "no tests | not run | score | wall time |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     worst, tail = 100.0, []
     for st in sorted(p.parent for p in Path(dest).glob("*/selection.json")):
         c, surv = module_counts(st)
@@ -289,7 +289,8 @@ def modules_table(dest: Path) -> tuple[str, float]:
         worst = min(worst, pct) if live else worst
         n = sum(v for k, v in c.items() if k not in ("all", "killed in a fresh process"))
         wall = f"{run['wall_s'] / 60:.1f} min" if "wall_s" in run else "?"
-        lines.append(f"| `{st.name}` | {c['all']} | {n - c['not checked']} | {c['killed']} | {c['killed in a fresh process']} | "
+        every = run.get("every", 1)
+        lines.append(f"| `{st.name}` | {c['all']} | {'all' if every == 1 else f'1/{every}'} | {n - c['not checked']} | {c['killed']} | {c['killed in a fresh process']} | "
                      f"{c['equivalent']} | {c['survived'] + c['suspicious']} | {c['no tests']} | {c['not checked']} | **{pct:.1f} %** | {wall} |")
         tail += surv
     return "\n".join(lines) + "\n\nsurvivors:\n" + "\n".join(tail), worst
