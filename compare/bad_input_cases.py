@@ -178,7 +178,7 @@ CASES: list[Case] = [
          lambda t: _registry().surface("ice")),
     Case("names", "unknown scenario", "registry.scenario('nope')", "SceneError", "unknown scenario 'nope'",
          lambda t: _registry().scenario("nope")),
-    Case("names", "unknown engine", "engines.get_engine('bullet')", "ValueError", "available: hertz",
+    Case("names", "unknown engine", "engines.get_engine('bullet')", "UnknownEngineError", "available: hertz",
          lambda t: import_module("hertz_head_drop.engines").get_engine("bullet")),
     Case("names", "unknown engine on the command line", "run_all.py --engines hertz,mujocco", "exit 2", "unknown engine 'mujocco'",
          lambda t: _cli("hertz_head_drop.compare.run_all", ["--engines", "hertz,mujocco", "--out", str(t / "r")])),

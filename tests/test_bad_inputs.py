@@ -79,7 +79,7 @@ EXPECTED = {  # what: (error, message as docs/commands.md shows it; <tmp> is the
     'unknown scenario':
         ('SceneError', "unknown scenario 'nope'; see scenes.registry.scenario_names()"),
     'unknown engine':
-        ('ValueError', "unknown engine 'bullet'; available: hertz, mujoco, pybullet, pybullet_scheduled, opensim"),
+        ('UnknownEngineError', "unknown engine 'bullet'; available: hertz, mujoco, pybullet, pybullet_scheduled, opensim"),
     'unknown engine on the command line':
         ('exit 2', "run_all: error: unknown engine 'mujocco' in --engines; valid: hertz, mujoco, pybullet, pybullet_scheduled, opensim"),
     'unknown subject on the command line':
@@ -161,10 +161,9 @@ def test_bad_input_gives_the_expected_error(case, tmp_path):
         assert stderr.endswith("\n") and stderr.count("\n") == 1 and stderr.strip() == msg, repr(stderr)
 
 
-# the one API case whose error is still a plain builtin: engines.get_engine's unknown name is raised
-# in engines/__init__.py (the lead's file); it is to become an HHDError (a SceneError, as an unknown
-# subject is), and this list then empties
-NOT_YET_HHD = {"unknown engine"}
+# API cases whose error is still a plain builtin (none: engines.get_engine's unknown name is an
+# UnknownEngineError, an HHDError and a ValueError)
+NOT_YET_HHD: set[str] = set()
 
 
 @pytest.mark.parametrize("case", [c for c in bad_inputs.CASES if not c.expect.startswith("exit ")],

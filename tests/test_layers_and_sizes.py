@@ -10,12 +10,10 @@ import ast
 from pathlib import Path
 
 from tools import sizes
+from tools.flag_words import COMMAND_LAYER, COMMANDS
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# the command layer: each module is a command (parse, one API call, print), plus the console entry
-COMMANDS = ("compare/drop.py", "compare/run_all.py", "compare/check_model.py", "compare/sweep.py",
-            "compare/bench.py", "compare/bad_inputs.py", "calibration/export.py", "hertz_head_drop/cli.py")
 COMMAND_LIMIT = 100
 
 
@@ -48,7 +46,7 @@ def test_every_command_is_under_100_lines():
 
 def test_only_the_command_layer_imports_argparse():
     bad = [str(p.relative_to(ROOT)) for p in sizes.modules()
-           if "argparse" in _imports(p) and str(p.relative_to(ROOT)) not in COMMANDS + ("hertz_head_drop/options.py",)]
+           if "argparse" in _imports(p) and str(p.relative_to(ROOT)) not in COMMAND_LAYER]
     assert not bad, bad
 
 
