@@ -17,7 +17,7 @@ from hertz_head_drop import engines
 from hertz_head_drop.compare.check_grade import (REPORTED, TILT_LIMIT_DEG, _corridor, _rigid_note, _safe_metrics,
                                                  _tolerances, first_impact, force_law_fit, reference_scene)
 from hertz_head_drop.engines.base import MIN_STEPS_PER_PULSE, require_steps
-from hertz_head_drop.engines.hertz import HertzEngine, peaks_gravity, pulse_and_compression
+from hertz_head_drop.engines.hertz import HertzEngine, alpha_for, peaks_gravity, pulse_and_compression
 from hertz_head_drop.engines.metrics import METRIC_UNITS, curve_rms_pct, metrics
 from hertz_head_drop.scenes import G_MPS2
 
@@ -127,8 +127,12 @@ class Checker:
             tau, _ = pulse_and_compression(sc.mass_kg, k, v0, sc.gravity_mps2)
             dur = self.duration(tau)
             tr, eff = self.backend.simulate_whole(wm, h, G_MPS2, dur)
-            ref, eff_ref = self.backend.simulate_whole(wm_ref, h, G_MPS2, dur, hertz_k=k)
-            ref_h = HertzEngine(contact_gravity=True).simulate(sc)
+            # a damped check: the same Hunt-Crossley law in the whole model, alpha solved for e at the
+            # head's own impact (alpha is the law's constant; e depends on alpha v0, not on the mass)
+            alpha = (alpha_for(sc.mass_kg, k, v0, self.hertz_kw["restitution"], self.hertz_kw["damping_formula"],
+                               sc.gravity_mps2) if self.hertz_kw.get("restitution") is not None else 0.0)
+            ref, eff_ref = self.backend.simulate_whole(wm_ref, h, G_MPS2, dur, hertz_k=k, hertz_alpha_s_per_m=alpha)
+            ref_h = HertzEngine(contact_gravity=True, **self.hertz_kw).simulate(sc)
             m, mr = self._grade(stage, h, sc, tr, ref, rows, traces, fits, notes)
             mh = metrics(ref_h)
             ipk = int(np.argmax(tr.force_N))

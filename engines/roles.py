@@ -99,10 +99,11 @@ class WholeModelRole:
         head-floor contact off, for the exact force law."""
 
     def simulate_whole(self, whole, height_m: float, gravity_mps2: float, duration_s: float,
-                       hertz_k: float | None = None):
+                       hertz_k: float | None = None, hertz_alpha_s_per_m: float = 0.0):
         """``(head trajectory, effective-mass record)`` of one whole-model drop (the record's
         ``m_eff_kg`` = contact impulse / head velocity change); ``hertz_k``: the exact law
-        F = k x^1.5 in place of the native contact (the in-engine reference)."""
+        F = k x^1.5 (1 + alpha xdot) in place of the native contact (the in-engine reference;
+        ``hertz_alpha_s_per_m`` alpha, 0: elastic)."""
 
     def apply_whole(self, head, params: dict, out_dir, heights_m: Sequence[float], timestep_s: float,
                     gravity_mps2: float):

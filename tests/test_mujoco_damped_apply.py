@@ -86,3 +86,25 @@ def test_isolated_head_patched_with_a_damped_export_is_graded_against_hunt_cross
     recal = check["applied"]["recalibration"]
     assert recal["restitution"]["target"] == E and recal["converged"]
     assert abs(recal["restitution"]["rebound_velocity_ratio"][0] - E) <= RESTITUTION_TOL
+
+
+def test_the_whole_model_stage_of_a_damped_check_is_graded_against_the_damped_law(run):
+    """The whole-model stage's reference is the Hunt-Crossley law in the same whole model (alpha for
+    e at the head's impact, the law's constant), not the elastic one: its graded reference column
+    is the tests' ODE at m_eff with that alpha (the whole model here moves as one mass, m_eff =
+    head + torso), and the elastic ODE is told apart. Before: graded against the elastic law,
+    peak -9.5 % (FAIL) for a patch within 0.3 % of the damped law."""
+    check, rows = run
+    s = registry.drop("9mo", "aluminium", H)
+    k, v0 = s.stiffness_N_per_m1p5, math.sqrt(2 * G * H)
+    m_eff = check["whole_model"]["per_height"][0]["m_eff_kg"]
+    alpha = _alpha(HEAD_MASS_KG, k, v0)
+    want, elastic = hunt_crossley_ode(m_eff, k, v0, alpha), hunt_crossley_ode(m_eff, k, v0, 0.0)
+    whole = rows[rows.stage == "applied_whole_model"].set_index("metric") if (rows.stage == "applied_whole_model").any() \
+        else rows[rows.stage.str.contains("whole")].set_index("metric")
+    for q in ("peak_accel_g", "max_compression_mm"):
+        # the articulated whole model is not exactly one point mass: measured +0.23 % in peak against the
+        # m_eff ODE; the elastic law is 10 % (peak) and 11 % (compression) away, so 1 % tells them apart
+        assert whole.loc[q, "hertz"] == pytest.approx(want[q], rel=1e-2), (q, whole.loc[q, "hertz"], want[q])
+        assert abs(elastic[q] / want[q] - 1) > 5e-2
+        assert abs(whole.loc[q, "departure_pct"]) <= TOL_DISSIPATIVE_PCT, q

@@ -121,9 +121,10 @@ class MujocoBackend(EngineBackend):
         from hertz_head_drop.engines.mujoco.whole_model import prepare_whole_model
         return prepare_whole_model(head, timestep_s, gravity_mps2, reference=reference)
 
-    def simulate_whole(self, whole, height_m, gravity_mps2, duration_s, hertz_k=None):
+    def simulate_whole(self, whole, height_m, gravity_mps2, duration_s, hertz_k=None, hertz_alpha_s_per_m=0.0):
         from hertz_head_drop.engines.mujoco.whole_drop import simulate_whole_mujoco
-        return simulate_whole_mujoco(whole, height_m, gravity_mps2, duration_s, hertz_k=hertz_k)
+        return simulate_whole_mujoco(whole, height_m, gravity_mps2, duration_s, hertz_k=hertz_k,
+                                     hertz_alpha_s_per_m=hertz_alpha_s_per_m)
 
     def report_notes(self):
         return ["Surface: a MuJoCo plane with default contact parameters (priority 0); the surface's material "

@@ -92,7 +92,7 @@ def _plane_forces(m, d, wm: WholeModel, f6, other: dict, other_t: list, t_i: flo
 
 
 def step_whole(wm: WholeModel, height_m: float, gravity_mps2: float, duration_s: float,
-               hertz_k: float | None = None) -> WholeStates:
+               hertz_k: float | None = None, hertz_alpha_s_per_m: float = 0.0) -> WholeStates:
     """Step the drop (see :func:`simulate_whole_mujoco`) until ``STEPS_AFTER_REBOUND`` steps after
     the head leaves the plane, or ``duration_s`` after touchdown; returns the per-step states."""
     from hertz_head_drop.engines.mujoco.hertz_contact import HertzForce, deepest_point
@@ -108,7 +108,8 @@ def step_whole(wm: WholeModel, height_m: float, gravity_mps2: float, duration_s:
     other: dict[str, float] = {}
     other_t: list[float] = []
     n_used, left_at, z_touch = n_max, None, None
-    law = HertzForce(m, wm.head_body_id, wm.head_geoms, wm.floor_id, hertz_k) if hertz_k is not None else None
+    law = (HertzForce(m, wm.head_body_id, wm.head_geoms, wm.floor_id, hertz_k, hertz_alpha_s_per_m)
+           if hertz_k is not None else None)
     for i in range(n_max):
         if law is not None:
             law.apply(d)
@@ -217,7 +218,8 @@ def head_trajectory(st: WholeStates, wm: WholeModel, g: float, t_c: float, heigh
 
 
 def simulate_whole_mujoco(wm: WholeModel, height_m: float, gravity_mps2: float, duration_s: float,
-                          scene_name: str = "", hertz_k: float | None = None) -> tuple[Trajectory, dict]:
+                          scene_name: str = "", hertz_k: float | None = None,
+                          hertz_alpha_s_per_m: float = 0.0) -> tuple[Trajectory, dict]:
     """Drop the whole model, head leading, so the head touches down at v0 = sqrt(2 g h).
 
     Measured: the contact force on the head geoms (sum of mj_contactForce normal, vertical
@@ -231,7 +233,7 @@ def simulate_whole_mujoco(wm: WholeModel, height_m: float, gravity_mps2: float, 
     ``hertz_k``: the exact force-law reference: the model must come from
     ``prepare_whole_model(..., reference=True)``; F = k x^1.5 is applied at the head's deepest
     point (:class:`engines.mujoco.hertz_contact.HertzForce`) instead of the native contact."""
-    st = step_whole(wm, height_m, gravity_mps2, duration_s, hertz_k)
+    st = step_whole(wm, height_m, gravity_mps2, duration_s, hertz_k, hertz_alpha_s_per_m)
     t_c = contact_time(st, wm)
     eff = effective_mass_record(st, wm, gravity_mps2, t_c)
     return head_trajectory(st, wm, gravity_mps2, t_c, height_m, scene_name), eff
