@@ -65,6 +65,7 @@ def _run(a, argv):
                   max_evaluations=a.max_evaluations, force=a.force, argv=command_line("calibration/export.py", argv),
                   restitution=a.restitution, damping_formula=a.damping_formula, protocol=a.protocol, mass_kg=a.mass,
                   radius_m=a.radius, poisson=a.poisson, allow_high=a.allow_high, formula_fix="--damping-formula exact",
+                  alpha_mode=a.alpha_mode,
                   on_warning=lambda msg: print(f"warning: {msg}", file=sys.stderr))
 
 

@@ -100,7 +100,12 @@ def headline(res: dict) -> list[str]:
         for a in ach:
             worst = max((k for k in _ERR_KEYS if k in a), key=lambda k: abs(a[k]))
             lines.append(f"  {a['height_m']:>5g} m: worst {_SHORT[worst]} {a[worst]:+.2f} %   ("
-                         + ", ".join(f"{_SHORT[k]} {a[k]:+.2f} %" for k in _ERR_KEYS if k in a) + ")")
+                         + ", ".join(f"{_SHORT[k]} {a[k]:+.2f} %" for k in _ERR_KEYS if k in a) + ")"
+                         + (f"; e {a['rebound_velocity_ratio']:.3f} vs {a['reference_restitution']:.3f}"
+                            if "rebound_velocity_ratio" in a and "reference_restitution" in a else ""))
+    rest = res.get("restitution") if isinstance(res.get("restitution"), dict) else {}
+    if rest.get("alpha"):    # what the shown e rests on (issue 25: said wherever e is shown)
+        lines.append(f"restitution: {rest['alpha']}")
     if res.get("single_height_note"):
         lines.append(f"note: {res['single_height_note']}")
     return lines
@@ -176,7 +181,7 @@ def export(engine: str, subject, out_dir, timestep_s: float = DEFAULT_TIMESTEP_S
            argv=None, restitution: float | None = None, damping_formula: str = "exact", protocol: str | None = None,
            mass_kg: float | None = None, radius_m: float | None = None, poisson: float | None = None,
            allow_high: bool = False, on_warning: Callable[[str], None] | None = None,
-           formula_fix: str = "damping_formula='exact'") -> ExportResult:
+           formula_fix: str = "damping_formula='exact'", alpha_mode: str = "per_speed") -> ExportResult:
     """Calibrate ``engine`` for ``subject`` (a registry name, or a DropScene for a custom head or
     surface) at ``timestep_s`` (s) over ``heights_m`` (m; default 0.15, 0.3, 2.0) and write the
     files users paste into their models into ``out_dir``; returns an :class:`ExportResult` whose
@@ -189,7 +194,9 @@ def export(engine: str, subject, out_dir, timestep_s: float = DEFAULT_TIMESTEP_S
     ``protocol``: export for that certification protocol's corridor middle for a head of
     ``mass_kg`` (kg) over the protocol's heights (:func:`protocol_scene`, with ``radius_m``,
     ``poisson`` and ``allow_high``; ``subject`` is then the protocol's subject or None); the JSON
-    gains ``protocol``."""
+    gains ``protocol``. ``alpha_mode`` (damped only, ``engines/hertz/alpha_mode.py``): ``per_speed``
+    re-derives alpha at each height (e is the target there by construction) or ``constant`` keeps one
+    alpha, the physics of one material, whose e falls with impact speed (OpenSim, PyBullet)."""
     from hertz_head_drop import engines, io
     from hertz_head_drop.engines.base import require_resolution
     from hertz_head_drop.engines.hertz.dissipative import DampingFormulaWarning, formula_note
@@ -205,8 +212,11 @@ def export(engine: str, subject, out_dir, timestep_s: float = DEFAULT_TIMESTEP_S
         subject, heights_m, proto = protocol_scene(protocol, mass_kg, subject if isinstance(subject, str) else None,
                                                    radius_m, poisson, timestep_s, allow_high)
     heights_m = list(DEFAULT_HEIGHTS_M if heights_m is None else heights_m)
+    from hertz_head_drop.engines.hertz.alpha_mode import check_alpha_mode
     diss = {} if restitution is None or restitution == 1.0 else {"restitution": float(restitution),
                                                                  "damping_formula": damping_formula}
+    if diss and check_alpha_mode(alpha_mode) != "per_speed":   # the default keeps the records as they were
+        diss["alpha_mode"] = check_alpha_mode(alpha_mode)
     scenes = [_scene_at(subject, h) for h in heights_m]
     note = formula_note(scenes, restitution, damping_formula, fix=formula_fix) if diss else None
     if note and on_warning is not None:   # a published closed form: tuned to another e than the one asked

@@ -87,5 +87,10 @@ def export_parser(doc: str) -> argparse.ArgumentParser:
                     help="calibration budget (MuJoCo rollouts, default 100; PyBullet objective evaluations)")
     ap.add_argument("--json", action="store_true", help="print the whole JSON record on stdout")
     add_restitution_args(ap)
+    ap.add_argument("--alpha-mode", default="per_speed", type=lambda s: s.lower().replace("-", "_"),
+                    choices=("per_speed", "constant"),
+                    help="with --restitution: per_speed (default) re-derives alpha at each height, so e is the "
+                         "target there by construction; constant keeps one alpha (the material's), and e then "
+                         "falls with impact speed (OpenSim and PyBullet)")
     io.add_verbose_flag(ap)
     return ap

@@ -67,6 +67,10 @@ class MujocoBackend(EngineBackend):
         return report()
 
     def export(self, subject, timestep_s, heights_m, out_dir, max_evaluations=None, **kw):
+        from hertz_head_drop.engines.hertz.alpha_mode import check_alpha_mode
+        if check_alpha_mode(kw.pop("alpha_mode", "per_speed")) != "per_speed":   # refused, never ignored
+            raise NotSupported("engine 'mujoco': alpha_mode 'constant' is not offered (its damped fit targets alpha "
+                               "re-derived per impact speed); use engine 'opensim' or 'pybullet'")
         from hertz_head_drop.engines.mujoco.export import export
         budget = {} if max_evaluations is None else {"max_rollouts": max_evaluations}
         return export(subject=subject, timestep_s=timestep_s, heights_m=heights_m, out_dir=out_dir, **budget, **kw)
