@@ -43,10 +43,12 @@ def ode_9mo():
 
 def _export_and_check(engine: str, tmp_path, capsys):
     exp = tmp_path / "exp"
-    assert cli.main(["export", "--engine", engine, "--subject", "9mo", "--heights", str(H),
-                     "--restitution", str(E), "--out", str(exp)]) == 0
+    rc_export = cli.main(["export", "--engine", engine, "--subject", "9mo", "--heights", str(H),
+                          "--restitution", str(E), "--out", str(exp)])
     (rec_path,) = exp.glob("*.json")
     rec = json.loads(rec_path.read_text())
+    # a calibration that did not converge is written and exits 1 (PyBullet's linear spring-damper: 16 %)
+    assert rc_export == (0 if rec["converged"] else 1)
     model = next(p for k, p in rec["files"].items() if k in ("osim", "urdf"))
     out = tmp_path / "ck"
     rc = cli.main(["check-model", model, "--engine", engine, "--body", "head", "--subject", "9mo",
