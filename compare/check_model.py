@@ -17,6 +17,7 @@ import argparse
 import sys
 
 from hertz_head_drop import io
+from hertz_head_drop.errors import HHDError
 from hertz_head_drop.calibration.restitution_args import add_restitution_args, check_restitution_args
 from hertz_head_drop.compare.check_api import check, protocol_list
 from hertz_head_drop.compare.check_grade import (ECCENTRIC_LIMIT, GRADED, ROTATED_DEG, TILT_LIMIT_DEG,  # noqa: F401
@@ -88,7 +89,7 @@ def main(argv=None) -> int:
                     damping_formula=a.damping_formula, impact_site=a.impact_site, package_roots=a.package_root,
                     duration_s=a.duration, scenarios=a.scenario, floor=a.floor, keyframe=a.keyframe,
                     isolated_only=a.isolated_only, protocol=a.protocol, allow_high=a.allow_high)
-    except (SceneError, EngineError, ValueError, OSError) as e:   # CheckError is a ValueError
+    except HHDError as e:   # a user's bad input; anything else is a bug and keeps its traceback (rule 8)
         print(_error_line(e), file=sys.stderr)
         return 2
     print("\n".join(console_lines(res)))
