@@ -54,6 +54,8 @@ def main(argv=None) -> int:
         for e in engine_list or ():
             if e not in ("hertz_eq1", *engines.run_names()):
                 raise SceneError(f"unknown engine {e!r} in --engines; valid: {', '.join(engines.run_names())}")
+            if e != "hertz_eq1":   # asked for by name: a missing simulator is one line, exit 2 (rule 8)
+                engines.backend(e).require()
         for x in subjects or ():
             registry.canonical_subject(x)
         if args.workers is not None and args.workers < 1:

@@ -32,7 +32,8 @@ def _command(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
     ["drop", "--engine", "opensim", "--subject", "9mo", "--height", "0.3"],
     ["check-model", "model.osim", "--engine", "opensim", "--body", "head", "--subject", "9mo", "--out", "c"],
     ["export", "--engine", "opensim", "--subject", "9mo", "--out", "e"],
-], ids=["drop", "check-model", "export"])
+    ["run-all", "--quick", "--engines", "hertz,opensim", "--out", "r", "--no-progress"],
+], ids=["drop", "check-model", "export", "run-all"])
 def test_command_names_the_missing_engine_in_one_line(args, tmp_path):
     (tmp_path / "model.osim").write_text("<OpenSimDocument/>")
     r = _command(args, tmp_path)
