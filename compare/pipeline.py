@@ -22,6 +22,7 @@ from pathlib import Path
 
 from hertz_head_drop import engines as engine_registry
 from hertz_head_drop import io
+from hertz_head_drop.scenes import SceneError
 from hertz_head_drop.compare import engine_runs, html_report, report, sections
 
 # every file a run writes (relative to --out; fnmatch patterns): the report and the manifest, then each
@@ -42,7 +43,7 @@ def default_workers() -> int:
 
 
 def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: bool = True,
-        workers: int | None = None, restitution: float | None = None, damping_formula: str = "exact") -> dict:
+        workers: int | None = None, restitution: float | None = None, damping_formula: str = "exact") -> "RunResult":
     """Every step of run_all into ``out``; ``manifest.json`` (written last) lists this run's files.
 
     ``workers``: processes for the engine steps (default :func:`default_workers`; 1 runs
@@ -62,7 +63,7 @@ def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: b
     remove_earlier_outputs(out)
     workers = default_workers() if workers is None else int(workers)
     if workers < 1:
-        raise ValueError(f"run_all: workers = {workers}; use workers >= 1")
+        raise SceneError(f"run_all: workers = {workers}; use workers >= 1")
     diss = engine_runs.dissipation(restitution, damping_formula)
     if diss:   # a published closed form: the engines are tuned to another e than the one asked
         import warnings
@@ -76,7 +77,39 @@ def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: b
     status_file = {k: v for k, v in status.items() if k != "console_summary"}
     io.write_json(out / "manifest.json", dict(status_file, provenance=status.get("provenance"), files=files))  # last: its presence means the run finished
     status["files"] = files
-    return status
+    return RunResult(status)
+
+
+class RunResult(dict):
+    """What a run_all returns (rule 4 of docs/architecture.md): the run's status, the same dict
+    the manifest holds (``steps``, ``engines``, ``skipped_engines``, ``failed_cases``, ``files``,
+    ...), with the result object's names of the API's other jobs."""
+
+    @property
+    def success(self) -> bool:
+        """Every step ran (``ok``) and no engine case failed."""
+        return all(s["status"] == "ok" for s in self["steps"]) and not self.get("failed_cases")
+
+    @property
+    def status(self) -> str:
+        return "complete" if self.success else "failed steps or cases"
+
+    @property
+    def message(self) -> str:
+        bad = [s["step"] for s in self["steps"] if s["status"] != "ok"]
+        return ("every step ran" if not bad else f"{len(bad)} step(s) failed: {', '.join(bad)}") + \
+            (f"; {self['failed_cases']} engine case(s) failed" if self.get("failed_cases") else "")
+
+    @property
+    def params(self) -> dict:
+        return {k: self.get(k) for k in ("quick", "engines", "subjects", "engine_reference") if k in self}
+
+    @property
+    def achieved(self) -> dict:
+        return {"steps": self["steps"], "failed_cases": self.get("failed_cases", 0), "files": self.get("files", [])}
+
+    def to_dict(self) -> dict:
+        return dict(self)
 
 
 def remove_earlier_outputs(out: Path) -> list[str]:
