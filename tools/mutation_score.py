@@ -170,7 +170,7 @@ def _survivors(stage: Path, offset: int) -> list[str]:
             and k not in EQUIVALENT]
 
 
-def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None) -> dict:
+def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None, one_process: bool = False) -> dict:
     import os
     import subprocess
     path = stage / "recheck.json"
@@ -190,6 +190,8 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None)
                 shutil.copy2(root / t, stage / "mutants" / t)
     else:
         names = _survivors(stage, offset)
+    if one_process:
+        return _recheck_here(stage, [k for k in names if not (only and only not in k)], tests, done, path)
     for k in names:
         if (only and only not in k) or k in done:
             continue
@@ -201,6 +203,28 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None)
         tmp = path.with_suffix(".tmp")
         tmp.write_text(json.dumps(done, indent=1, sort_keys=True))
         tmp.replace(path)
+    return done
+
+
+def _recheck_here(stage: Path, names: list[str], tests: list[str], done: dict, path: Path) -> dict:
+    """recheck in this one process (``--one-process``): mutmut's trampoline reads MUTANT_UNDER_TEST
+    at every call, so one pytest session per mutant needs no new interpreter. Only for stages
+    without module caches (a module stage drops its lru_cache lines; mutation_stage.uncached)."""
+    import contextlib
+    import io
+    import os
+    import pytest
+    os.chdir(stage / "mutants")
+    sys.path.insert(0, os.getcwd())
+    for k in names:
+        if done.get(k) == "killed":
+            continue
+        os.environ["MUTANT_UNDER_TEST"] = k
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            rc = pytest.main(["-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", *tests])
+        done[k] = "killed" if rc == 1 else ("survived" if rc == 0 else f"exit {rc}")
+        print(done[k], k, flush=True)
+        path.write_text(json.dumps(done, indent=1, sort_keys=True))
     return done
 
 
@@ -303,6 +327,8 @@ def main(argv=None) -> int:
                          "survivors: a module stage's surviving mutants with their diffs")
     ap.add_argument("--tests", nargs="+", default=[], help="recheck: the test files to run (paths in the stage)")
     ap.add_argument("--only", help="recheck: only mutants whose name contains this")
+    ap.add_argument("--one-process", action="store_true", help="recheck a module stage in this one process "
+                    "(one pytest session per mutant; much faster on a loaded machine)")
     ap.add_argument("--offset", type=int, default=0, help="which residue of the sample rate (default 0)")
     ap.add_argument("--stage", type=Path, default=Path("."), help="the stage directory (default: here)")
     a = ap.parse_args(argv)
@@ -325,7 +351,7 @@ def main(argv=None) -> int:
         if not a.tests and not (a.stage / "selection.json").exists():
             print("mutation_score: recheck needs --tests FILE...", file=sys.stderr)
             return 2
-        recheck(a.stage, a.offset, a.tests, a.only)
+        recheck(a.stage.resolve(), a.offset, a.tests, a.only, a.one_process)
     else:
         print(score(a.stage, a.offset))
     return 0
