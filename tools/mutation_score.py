@@ -215,13 +215,14 @@ def _recheck_here(stage: Path, names: list[str], tests: list[str], done: dict, p
     import os
     import pytest
     os.chdir(stage / "mutants")
-    sys.path.insert(0, os.getcwd())
     for k in names:
         if done.get(k) == "killed":
             continue
         os.environ["MUTANT_UNDER_TEST"] = k
         with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-            rc = pytest.main(["-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", *tests])
+            # pythonpath: the stage's mutated package first (pytest puts it on the path, not this code)
+            rc = pytest.main(["-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", "-o",
+                              f"pythonpath={stage / 'mutants'}", *tests])
         done[k] = "killed" if rc == 1 else ("survived" if rc == 0 else f"exit {rc}")
         print(done[k], k, flush=True)
         path.write_text(json.dumps(done, indent=1, sort_keys=True))
