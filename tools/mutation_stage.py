@@ -74,7 +74,7 @@ MODULES: dict[str, tuple[tuple[str, ...] | None, tuple[str, ...]]] = {
     "compare/population.py": (("x_draws", "x__test_corridors", "x_study"),
                               ("tests/test_population.py", "tests/test_oracles_studies.py")),
     # the sweep's population draws only (its runners and CLI are process plumbing, tested elsewhere)
-    "compare/sweep.py": (("x_population_arrays",), ("tests/test_oracles_studies.py", "tests/test_sweep_scale.py")),
+    "compare/sweep.py": (("x_population_arrays",), ("tests/test_oracles_studies.py",)),
     # the geometry (not Shape.describe, a text line)
     "engines/head_geometry.py": (("x_quat_to_mat", "x_mat_to_quat", "x_tilt_deg", "x__shape_lowest",
                                   "x__mesh_curvature", "x_radii_from_curvatures", "x_lowest_point",
@@ -85,6 +85,9 @@ MODULES: dict[str, tuple[tuple[str, ...] | None, tuple[str, ...]]] = {
                               ("tests/test_oracles_geometry.py", "tests/test_oracles_effective_mass.py",
                                "tests/test_model_families.py")),
 }
+# tests that run a checkout script by its path (compare/drop.py ...): the stage has no such path, and the
+# script would import the installed package, not the stage's mutants, so they are left out
+DESELECT = {"calibration/params_file.py": ("tests/test_params_file.py::test_drop_cli_resimulates_the_file",)}
 SETS = {"core": (), "extended": tuple(MODULES), "all": tuple(MODULES)}
 ENV = {"HHD_REQUIRE_ENGINES": "mujoco,pybullet", "MPLBACKEND": "Agg"}
 
@@ -158,7 +161,8 @@ def stage_module(dest: Path, path: str, functions: list[str] | None = None) -> P
     d = _copy(Path(dest) / sel["module"])
     src = d / sel["source"]
     src.write_text(uncached(src.read_text()))
-    (d / "pyproject.toml").write_text(_config([sel["source"]], sel["tests"]))
+    deselect = [a for t in DESELECT.get(path, ()) for a in ("--deselect", t)]
+    (d / "pyproject.toml").write_text(_config([sel["source"]], sel["tests"] + deselect))
     (d / "selection.json").write_text(json.dumps(sel, indent=1))
     return d
 
