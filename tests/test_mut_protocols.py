@@ -318,3 +318,17 @@ def test_a_second_mode_rising_at_the_end_of_the_record_counts():
     assert uni["note"] == "2 mode(s)" and uni["measured"] == pytest.approx((141 - 94) / 235 * 100, rel=1e-12)
     off = {x["rule"]: x for x in g["rules"]}["lateral_component"]
     assert off["unit"] == "g"
+
+
+def test_duration_rule_reach_when_reachable_and_with_an_age_group_corridor():
+    import dataclasses
+    wide = dataclasses.replace(CP.get("hybrid2_50m"), duration_min_ms=0.1, duration_max_ms=5.0)
+    (row,) = CP.duration_rule_reach(wide, 4.54)
+    assert row["reachable"] is True and 0.1 <= row["duration_max_ms"] and row["duration_min_ms"] <= 5.0
+    loyd = dataclasses.replace(CP.get("loyd_infant"), duration_level_g=20.0, duration_min_ms=1.0, duration_max_ms=30.0)
+    rows = CP.duration_rule_reach(loyd, 0.534, "neonate")
+    for r, h in zip(rows, (0.15, 0.3)):
+        lo, hi, _ = CP.infant_corridor("neonate", h)
+        assert (r["corridor_low_g"], r["corridor_high_g"]) == (lo, hi)
+        want = _time_above_ms(0.534, _k_for(0.534, lo, h), h, 20.0)
+        assert r["duration_at_low_ms"] == pytest.approx(want, rel=1e-7)

@@ -8,6 +8,7 @@ from __future__ import annotations
 F = "hertz_head_drop.engines.hertz.fast."
 D = "hertz_head_drop.engines.hertz.dissipative."
 CPR = "hertz_head_drop.compare.protocols."
+CAL = "hertz_head_drop.calibration.protocols."
 _FLOAT = "asarray without dtype=float: every caller passes float arrays"
 _DEAD_G0 = "the g == 0 branch of the fallback: the fallback needs 1 - 2.5 g/A < 0.05, so g > 0 there"
 EXTENDED = {
@@ -42,4 +43,10 @@ EXTENDED = {
     CPR + "x_grade_pulse__mutmut_90": "trough test res < previous for <=: the first trough below 10 % always has a "
                                       "strictly higher predecessor (a plateau's first sample is reached from above), "
                                       "so both pick the same i_end",
+    # calibration/protocols.py (a 1/8 sample)
+    CAL + "x_duration_rule_reach__mutmut_1": "default mass 2 kg for 1 kg: k/m alone decides peak and shape, so the "
+                                             "durations do not depend on the mass (the docstring's rule)",
+    CAL + "x_hertz_time_at_or_above_ms__mutmut_21": "x_l > d for >=: at x_l = d the integral runs over [0, 0] and "
+                                                    "is 0 as well",
+    CAL + "x_infant_corridor__mutmut_4": "newline=None for '': the CSV has no line breaks inside its fields",
 }
