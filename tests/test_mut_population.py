@@ -45,3 +45,20 @@ def test_study_rows_have_the_documented_keys_counts_and_spread():
     has = df[df.test_mean.notna()]
     assert len(has) > 0 and set(has.surface) == {"aluminium"}
     assert df[df.test_mean.isna()].corridors_overlap.isna().all()
+
+
+def test_study_predictions_follow_eq_2_and_the_columns_are_nullable_booleans():
+    from hertz_head_drop.engines.hertz.fast import hertz_metrics
+    df = population.study(300, 9)
+    dr = population.draws("5mo", 300, 9)
+    s = registry.surface("concrete")
+    e_star = 1 / ((1 - s.poisson ** 2) / s.modulus_Pa + (1 - dr.poisson ** 2) / dr.modulus_Pa)   # Eq. 2a, written here
+    k = 4 / 3 * e_star * np.sqrt(dr.radius_m)                                                    # Eq. 2, flat surface
+    a = hertz_metrics(dr.mass_kg, k, np.sqrt(2 * 9.81 * 0.3), 9.81)["peak_accel_g"]
+    row = df[(df.group == "5mo") & (df.surface == "concrete") & (df.height_m == 0.3) & (df.quantity == "peak_accel_g")]
+    assert float(row.pred_mean.iloc[0]) == pytest.approx(float(np.mean(a)), rel=1e-12)
+    assert float(row.pred_sd.iloc[0]) == pytest.approx(float(np.std(a, ddof=1)), rel=1e-12)
+    none = df[df.test_mean.isna()]
+    assert (none.table == "").all() and (none.direction == "").all()
+    assert str(df.pred_mean_in_test_corridor.dtype) == "boolean" and str(df.corridors_overlap.dtype) == "boolean"
+    assert none.pred_mean_in_test_corridor.isna().all()

@@ -9,6 +9,7 @@ F = "hertz_head_drop.engines.hertz.fast."
 D = "hertz_head_drop.engines.hertz.dissipative."
 CPR = "hertz_head_drop.compare.protocols."
 CAL = "hertz_head_drop.calibration.protocols."
+POP = "hertz_head_drop.compare.population."
 _FLOAT = "asarray without dtype=float: every caller passes float arrays"
 _DEAD_G0 = "the g == 0 branch of the fallback: the fallback needs 1 - 2.5 g/A < 0.05, so g > 0 there"
 EXTENDED = {
@@ -49,4 +50,7 @@ EXTENDED = {
     CAL + "x_hertz_time_at_or_above_ms__mutmut_21": "x_l > d for >=: at x_l = d the integral runs over [0, 0] and "
                                                     "is 0 as well",
     CAL + "x_infant_corridor__mutmut_4": "newline=None for '': the CSV has no line breaks inside its fields",
+    # compare/population.py (a 1/6 sample of the draws and the study)
+    POP + "x_study__mutmut_39": "2 / R_surface for 1 / R_surface: both study surfaces are flat (R = inf), so the "
+                                "term is 0 either way",
 }
