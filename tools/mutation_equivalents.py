@@ -53,4 +53,6 @@ EXTENDED = {
     # compare/population.py (a 1/6 sample of the draws and the study)
     POP + "x_study__mutmut_39": "2 / R_surface for 1 / R_surface: both study surfaces are flat (R = inf), so the "
                                 "term is 0 either way",
+    POP + "x_study__mutmut_149": "pd.Series(index=..., dtype='boolean') without pd.NA: a nullable boolean Series "
+                                 "is all <NA> by default",
 }
