@@ -55,4 +55,7 @@ EXTENDED = {
                                 "term is 0 either way",
     POP + "x_study__mutmut_149": "pd.Series(index=..., dtype='boolean') without pd.NA: a nullable boolean Series "
                                  "is all <NA> by default",
+    # compare/sweep.py (population_arrays, every mutant)
+    "hertz_head_drop.compare.sweep.x_population_arrays__mutmut_31": "clamp at 5 for 3: Generator.random draws from "
+                                                                   "[0, 1), so int(4 u) <= 3 and the clamp never binds",
 }
