@@ -58,4 +58,9 @@ EXTENDED = {
     # compare/sweep.py (population_arrays, every mutant)
     "hertz_head_drop.compare.sweep.x_population_arrays__mutmut_31": "clamp at 5 for 3: Generator.random draws from "
                                                                    "[0, 1), so int(4 u) <= 3 and the clamp never binds",
+    # engines/user_model.py (a 1/6 sample of the geometry and effective mass)
+    "hertz_head_drop.engines.user_model.x_rotation_onto__mutmut_4": "asarray without dtype=float: the division by "
+                                                                    "the norm makes floats of any numeric input",
+    "hertz_head_drop.engines.user_model.xǁIsolatedHeadǁstrike_effective_mass_kg__mutmut_5":
+        "asarray without dtype=float: the rotation only enters float products (Rb.T @ n, lowest_point_body)",
 }
