@@ -63,4 +63,7 @@ EXTENDED = {
                                                                     "the norm makes floats of any numeric input",
     "hertz_head_drop.engines.user_model.xǁIsolatedHeadǁstrike_effective_mass_kg__mutmut_5":
         "asarray without dtype=float: the rotation only enters float products (Rb.T @ n, lowest_point_body)",
+    # calibration/params_file.py (a 1/6 sample)
+    "hertz_head_drop.calibration.params_file.x_load__mutmut_15": "encoding 'UTF-8' for 'utf-8': Python's codec "
+                                                                 "names are case-insensitive",
 }
