@@ -87,3 +87,50 @@ def test_reader_messages(tmp_path):
     assert str(e.value) == (f"{other}: 'engine' is 'bullet3', expected one of {', '.join(pf.exporting_engines())}; "
                             "is this a file written by calibration/export.py?")
     assert "mujoco" in pf.exporting_engines() and "pybullet" in pf.exporting_engines()
+
+
+HINT = "re-export it with: python calibration/export.py --engine {} --subject GROUP --out DIR"
+
+
+def test_reader_messages_end_with_the_export_hint_for_the_right_engine(tmp_path):
+    with pytest.raises(pf.ParamsFileError) as e:
+        pf.load(tmp_path / "none.json")
+    assert str(e.value) == f"parameter file {str(tmp_path / 'none.json')!r} not found; " + HINT.format("mujoco")
+    with pytest.raises(pf.ParamsFileError) as e:
+        pf.load(tmp_path / "none.json", engine="pybullet")
+    assert str(e.value).endswith("; " + HINT.format("pybullet"))
+    binary = tmp_path / "b.json"
+    binary.write_bytes(b"\xff\xfe\x00\x81")
+    with pytest.raises(pf.ParamsFileError) as e:
+        pf.load(binary)
+    assert str(e.value) == f"{binary}: not a text (JSON) file; " + HINT.format("mujoco")
+    bad = tmp_path / "bad.json"
+    bad.write_text("{")
+    with pytest.raises(pf.ParamsFileError) as e:
+        pf.load(bad)
+    assert str(e.value).endswith("; " + HINT.format("mujoco"))
+    short = tmp_path / "short.json"
+    short.write_text(json.dumps({"engine": "mujoco", "mass_kg": 1.2, "solref": [0.01, 1.0], "solimp": [0.9, 0.95]}))
+    with pytest.raises(pf.ParamsFileError) as e:
+        pf.load(short)
+    assert str(e.value) == (f"{short}: solref needs 2 numbers and solimp 5, got 2 and 2; " + HINT.format("mujoco"))
+
+
+def test_the_version_warnings_word_for_word(tmp_path):
+    ok = {"engine": "mujoco", "mass_kg": 1.2, "solref": [0.01, 1.0], "solimp": [0.9, 0.95, 0.001, 0.5, 2.0]}
+    have = pf.installed_version("mujoco")
+    f = tmp_path / "old.json"
+    f.write_text(json.dumps(dict(ok, engine_version="0.0.1")))
+    with pytest.warns(pf.EngineVersionWarning) as w:
+        pf.load(f)
+    assert str(w[0].message) == (f"{f}: tuned with mujoco 0.0.1, installed mujoco is {have}; the contact law may "
+                                 f"differ. Re-check with python compare/drop.py --engine mujoco --params {f} (its "
+                                 "errors vs Hertz), or re-export")
+    assert w[0].filename == __file__                 # stacklevel 2: the warning points at load's caller
+    g = tmp_path / "none.json"
+    g.write_text(json.dumps(ok))
+    with pytest.warns(pf.EngineVersionWarning) as w:
+        pf.load(g)
+    assert str(w[0].message) == (f"{g}: no engine_version recorded; cannot tell whether mujoco {have} reproduces it. "
+                                 "Verify with python compare/drop.py --params FILE")
+    assert w[0].filename == __file__
