@@ -8,6 +8,8 @@ from __future__ import annotations
 F = "hertz_head_drop.engines.hertz.fast."
 D = "hertz_head_drop.engines.hertz.dissipative."
 CPR = "hertz_head_drop.compare.protocols."
+CAL = "hertz_head_drop.calibration.protocols."
+POP = "hertz_head_drop.compare.population."
 _FLOAT = "asarray without dtype=float: every caller passes float arrays"
 _DEAD_G0 = "the g == 0 branch of the fallback: the fallback needs 1 - 2.5 g/A < 0.05, so g > 0 there"
 EXTENDED = {
@@ -42,4 +44,26 @@ EXTENDED = {
     CPR + "x_grade_pulse__mutmut_90": "trough test res < previous for <=: the first trough below 10 % always has a "
                                       "strictly higher predecessor (a plateau's first sample is reached from above), "
                                       "so both pick the same i_end",
+    # calibration/protocols.py (a 1/8 sample)
+    CAL + "x_duration_rule_reach__mutmut_1": "default mass 2 kg for 1 kg: k/m alone decides peak and shape, so the "
+                                             "durations do not depend on the mass (the docstring's rule)",
+    CAL + "x_hertz_time_at_or_above_ms__mutmut_21": "x_l > d for >=: at x_l = d the integral runs over [0, 0] and "
+                                                    "is 0 as well",
+    CAL + "x_infant_corridor__mutmut_4": "newline=None for '': the CSV has no line breaks inside its fields",
+    # compare/population.py (a 1/6 sample of the draws and the study)
+    POP + "x_study__mutmut_39": "2 / R_surface for 1 / R_surface: both study surfaces are flat (R = inf), so the "
+                                "term is 0 either way",
+    POP + "x_study__mutmut_149": "pd.Series(index=..., dtype='boolean') without pd.NA: a nullable boolean Series "
+                                 "is all <NA> by default",
+    # compare/sweep_population.py (population_arrays, every mutant)
+    "hertz_head_drop.compare.sweep_population.x_population_arrays__mutmut_31": "clamp at 5 for 3: Generator.random draws from "
+                                                                   "[0, 1), so int(4 u) <= 3 and the clamp never binds",
+    # engines/user_model.py (a 1/6 sample of the geometry and effective mass)
+    "hertz_head_drop.engines.user_model.x_rotation_onto__mutmut_4": "asarray without dtype=float: the division by "
+                                                                    "the norm makes floats of any numeric input",
+    "hertz_head_drop.engines.user_model.xǁIsolatedHeadǁstrike_effective_mass_kg__mutmut_5":
+        "asarray without dtype=float: the rotation only enters float products (Rb.T @ n, lowest_point_body)",
+    # calibration/params_file.py (a 1/6 sample)
+    "hertz_head_drop.calibration.params_file.x_load__mutmut_15": "encoding 'UTF-8' for 'utf-8': Python's codec "
+                                                                 "names are case-insensitive",
 }

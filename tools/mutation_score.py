@@ -122,6 +122,52 @@ else:
     from mutation_equivalents import EXTENDED
 EQUIVALENT.update(EXTENDED)
 
+
+def _moved(equivalent: dict[str, str]) -> tuple[dict[str, str], list[str]]:
+    """The core set's equivalents were classified before issue 24 split its modules (check_model's
+    grading now in check_stages/check_grade, PyBullet's fit in fit/speed_law/restitution/scheduled/
+    tune, MuJoCo's in fit/timestep_search). Each name is moved to the module that defines its
+    function today (found by parsing the core sources); a name whose function no longer exists
+    (split into parts) is returned apart, to be classified again on the next core run. The mutant
+    numbers are the pre-split ones: a function whose body changed renumbers its mutants, so the
+    next core run must re-check them (docs/development.md)."""
+    import ast
+    root = Path(__file__).resolve().parents[1]
+    where: dict[str, str] = {}
+    for src in mutation_stage_sources():
+        dotted = src[:-3].replace("/", ".")
+        tree = ast.parse((root / src.removeprefix("hertz_head_drop/")).read_text())
+        for node in tree.body:
+            if isinstance(node, ast.FunctionDef):
+                where.setdefault(f"x_{node.name}", dotted)
+            elif isinstance(node, ast.ClassDef):
+                for sub in node.body:
+                    if isinstance(sub, ast.FunctionDef):
+                        where.setdefault(f"x\u01c1{node.name}\u01c1{sub.name}", dotted)
+    out, stale = {}, []
+    for name, why in equivalent.items():
+        if not name.startswith((R, M, J, P, C)):
+            out[name] = why                                  # an extended-set name, classified after the split
+            continue
+        mutant = name.rpartition(".")[2]
+        func = mutant.split("__mutmut_")[0]
+        if func in where:
+            out[f"{where[func]}.{mutant}"] = why
+        else:
+            stale.append(name)
+    return out, stale
+
+
+def mutation_stage_sources() -> tuple[str, ...]:
+    try:
+        from tools.mutation_stage import SOURCES
+    except ImportError:          # run as a script from tools/
+        from mutation_stage import SOURCES
+    return SOURCES
+
+
+EQUIVALENT, STALE_EQUIVALENTS = _moved(EQUIVALENT)
+
 KILLED = {"killed", "timeout", "segfault"}
 # mutmut 3.8's exit-code meanings (mutmut.stats.status_by_exit_code), copied so that the module table
 # can be read (and tested) without mutmut installed; tests/test_mutation_tools.py compares them when it is
@@ -170,7 +216,7 @@ def _survivors(stage: Path, offset: int) -> list[str]:
             and k not in EQUIVALENT]
 
 
-def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None) -> dict:
+def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None, one_process: bool = False) -> dict:
     import os
     import subprocess
     path = stage / "recheck.json"
@@ -190,6 +236,8 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None)
                 shutil.copy2(root / t, stage / "mutants" / t)
     else:
         names = _survivors(stage, offset)
+    if one_process:
+        return _recheck_here(stage, [k for k in names if not (only and only not in k)], tests, done, path)
     for k in names:
         if (only and only not in k) or k in done:
             continue
@@ -201,6 +249,29 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None)
         tmp = path.with_suffix(".tmp")
         tmp.write_text(json.dumps(done, indent=1, sort_keys=True))
         tmp.replace(path)
+    return done
+
+
+def _recheck_here(stage: Path, names: list[str], tests: list[str], done: dict, path: Path) -> dict:
+    """recheck in this one process (``--one-process``): mutmut's trampoline reads MUTANT_UNDER_TEST
+    at every call, so one pytest session per mutant needs no new interpreter. Only for stages
+    without module caches (a module stage drops its lru_cache lines; mutation_stage.uncached)."""
+    import contextlib
+    import io
+    import os
+    import pytest
+    os.chdir(stage / "mutants")
+    for k in names:
+        if done.get(k) == "killed":
+            continue
+        os.environ["MUTANT_UNDER_TEST"] = k
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            # pythonpath: the stage's mutated package first (pytest puts it on the path, not this code)
+            rc = pytest.main(["-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", "-o",
+                              f"pythonpath={stage / 'mutants'}", *tests])
+        done[k] = "killed" if rc == 1 else ("survived" if rc == 0 else f"exit {rc}")
+        print(done[k], k, flush=True)
+        path.write_text(json.dumps(done, indent=1, sort_keys=True))
     return done
 
 
@@ -303,6 +374,8 @@ def main(argv=None) -> int:
                          "survivors: a module stage's surviving mutants with their diffs")
     ap.add_argument("--tests", nargs="+", default=[], help="recheck: the test files to run (paths in the stage)")
     ap.add_argument("--only", help="recheck: only mutants whose name contains this")
+    ap.add_argument("--one-process", action="store_true", help="recheck a module stage in this one process "
+                    "(one pytest session per mutant; much faster on a loaded machine)")
     ap.add_argument("--offset", type=int, default=0, help="which residue of the sample rate (default 0)")
     ap.add_argument("--stage", type=Path, default=Path("."), help="the stage directory (default: here)")
     a = ap.parse_args(argv)
@@ -325,7 +398,7 @@ def main(argv=None) -> int:
         if not a.tests and not (a.stage / "selection.json").exists():
             print("mutation_score: recheck needs --tests FILE...", file=sys.stderr)
             return 2
-        recheck(a.stage, a.offset, a.tests, a.only)
+        recheck(a.stage.resolve(), a.offset, a.tests, a.only, a.one_process)
     else:
         print(score(a.stage, a.offset))
     return 0

@@ -36,14 +36,23 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 FOLDERS = ("scenes", "engines", "calibration", "compare", "data")     # mapped into hertz_head_drop (pyproject)
+# the core set (issue 19), at the modules the code moved to in issue 24's splits: the MuJoCo fit
+# (fit.py plus its timestep search), the PyBullet calibration (fit, speed law, restitution, schedules,
+# tune) and check_model's grading (Checker._grade in check_stages, _tolerances in check_grade)
 SOURCES = ("hertz_head_drop/engines/hertz/reference.py", "hertz_head_drop/engines/metrics.py",
-           "hertz_head_drop/engines/mujoco/fit.py", "hertz_head_drop/engines/pybullet/fit.py",
-           "hertz_head_drop/compare/check_model.py")
+           "hertz_head_drop/engines/mujoco/fit.py", "hertz_head_drop/engines/mujoco/timestep_search.py",
+           "hertz_head_drop/engines/pybullet/fit.py", "hertz_head_drop/engines/pybullet/speed_law.py",
+           "hertz_head_drop/engines/pybullet/restitution.py", "hertz_head_drop/engines/pybullet/scheduled.py",
+           "hertz_head_drop/engines/pybullet/tune.py",
+           "hertz_head_drop/compare/check_stages.py", "hertz_head_drop/compare/check_grade.py")
 # mutants actually run: whole modules, except check_model where only the grading is core
 MUTANTS = ("hertz_head_drop.engines.hertz.reference.*", "hertz_head_drop.engines.metrics.*",
-           "hertz_head_drop.engines.mujoco.fit.*", "hertz_head_drop.engines.pybullet.fit.*",
-           "hertz_head_drop.compare.check_model.xǁCheckerǁ_grade__mutmut_*",
-           "hertz_head_drop.compare.check_model.x__tolerances__mutmut_*")
+           "hertz_head_drop.engines.mujoco.fit.*", "hertz_head_drop.engines.mujoco.timestep_search.*",
+           "hertz_head_drop.engines.pybullet.fit.*", "hertz_head_drop.engines.pybullet.speed_law.*",
+           "hertz_head_drop.engines.pybullet.restitution.*", "hertz_head_drop.engines.pybullet.scheduled.*",
+           "hertz_head_drop.engines.pybullet.tune.*",
+           "hertz_head_drop.compare.check_stages.xǁCheckerǁ_grade__mutmut_*",
+           "hertz_head_drop.compare.check_grade.x__tolerances__mutmut_*")
 TESTS = ("tests/test_hertz.py", "tests/test_metrics.py", "tests/test_claims_reference.py",
          "tests/test_claims_engines.py", "tests/test_claims_check_model.py", "tests/test_mujoco.py",
          "tests/test_pybullet.py", "tests/test_check_model.py", "tests/test_claims_paper.py",
@@ -74,7 +83,7 @@ MODULES: dict[str, tuple[tuple[str, ...] | None, tuple[str, ...]]] = {
     "compare/population.py": (("x_draws", "x__test_corridors", "x_study"),
                               ("tests/test_population.py", "tests/test_oracles_studies.py")),
     # the sweep's population draws only (its runners and CLI are process plumbing, tested elsewhere)
-    "compare/sweep_population.py": (("x_population_arrays",), ("tests/test_oracles_studies.py", "tests/test_sweep_scale.py")),
+    "compare/sweep_population.py": (("x_population_arrays",), ("tests/test_oracles_studies.py",)),
     # the geometry (not Shape.describe, a text line)
     "engines/head_geometry.py": (("x_quat_to_mat", "x_mat_to_quat", "x_tilt_deg", "x__shape_lowest",
                                   "x__mesh_curvature", "x_radii_from_curvatures", "x_lowest_point",
@@ -85,6 +94,9 @@ MODULES: dict[str, tuple[tuple[str, ...] | None, tuple[str, ...]]] = {
                               ("tests/test_oracles_geometry.py", "tests/test_oracles_effective_mass.py",
                                "tests/test_model_families.py")),
 }
+# tests that run a checkout script by its path (compare/drop.py ...): the stage has no such path, and the
+# script would import the installed package, not the stage's mutants, so they are left out
+DESELECT = {"calibration/params_file.py": ("tests/test_params_file.py::test_drop_cli_resimulates_the_file",)}
 SETS = {"core": (), "extended": tuple(MODULES), "all": tuple(MODULES)}
 ENV = {"HHD_REQUIRE_ENGINES": "mujoco,pybullet", "MPLBACKEND": "Agg"}
 
@@ -158,7 +170,8 @@ def stage_module(dest: Path, path: str, functions: list[str] | None = None) -> P
     d = _copy(Path(dest) / sel["module"])
     src = d / sel["source"]
     src.write_text(uncached(src.read_text()))
-    (d / "pyproject.toml").write_text(_config([sel["source"]], sel["tests"]))
+    deselect = [a for t in DESELECT.get(path, ()) for a in ("--deselect", t)]
+    (d / "pyproject.toml").write_text(_config([sel["source"]], sel["tests"] + deselect))
     (d / "selection.json").write_text(json.dumps(sel, indent=1))
     return d
 
