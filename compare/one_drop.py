@@ -205,6 +205,9 @@ def _compare(out, tr, ref, scene, engine, gravity, diss, params, warn) -> None:
         out["err_pct_vs_hertz"] = {q: (m[q] / mh[q] - 1) * 100 if mh[q] else float("nan") for q in COMPARED}
         out["curve_rms_pct_vs_hertz"] = curve_rms_pct(tr, ref)
         out["parameters"] = params
+        basis = (params.get("restitution") or {}) if isinstance(params.get("restitution"), dict) else {}
+        if diss and basis.get("alpha"):   # what the shown e rests on (issue 25), not only inside the parameters
+            out["restitution_basis"] = basis["alpha"]
     note = registry.strain_note(m["max_compression_mm"] * 1e-3, scene.head.radius_m)
     if note:
         warn(note)

@@ -72,3 +72,14 @@ def test_alpha_mode_constant_is_refused_by_an_engine_that_cannot_hold_it(tmp_pat
                    "--alpha-mode", "constant", "--out", str(tmp_path / "m")])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "alpha_mode 'constant' is not offered" in err[0], err
+
+
+def test_a_damped_drop_says_what_its_restitution_rests_on(capsys):
+    """``drop --restitution`` shows e; the line saying that alpha is re-derived per impact speed
+    (so e is the target by construction) is its own entry, not only inside the parameters."""
+    require("opensim")
+    assert cli.main(["drop", "--engine", "opensim", "--subject", "9mo", "--height", "2.0", "--restitution", str(E),
+                     "--calibrate-heights", "0.3,2.0", "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["restitution_basis"].startswith("alpha re-derived per impact speed"), rec.get("restitution_basis")
+    assert rec["rebound_velocity_ratio"] == pytest.approx(E, abs=2e-3)
