@@ -11,6 +11,7 @@ import pytest
 from hertz_head_drop.calibration import params_file as pf
 from hertz_head_drop.scenes import registry
 from hertz_head_drop.scenes.scene import EngineSettings
+from tests.helpers import require
 
 
 def _scene(h=0.3, dt=1e-4):
@@ -132,3 +133,11 @@ def test_the_version_warnings_word_for_word(tmp_path):
         pf.load(g)
     assert str(w[0].message) == (f"{g}: no engine_version recorded; cannot tell whether mujoco {have} reproduces it. "
                                  "Verify with python compare/drop.py --params FILE")
+
+
+def test_engine_for_keeps_the_exported_solimp_and_takes_the_scenes_mass():
+    require("mujoco")
+    doc = {"engine": "mujoco", "mass_kg": 1.2, "solref": [0.01, 1.0], "solimp": [0.9, 0.95, 0.001, 0.5, 2.0]}
+    eng, used = pf.engine_for(doc, _scene())
+    assert used["solimp"] == [0.9, 0.95, 0.001, 0.5, 2.0]
+    assert eng is not None
