@@ -7,9 +7,8 @@ against the Hertz law of an infant age group and the infant corridors (compare/c
     python compare/check_model.py MODEL (--body NAME | --geom NAME) --protocol NAME [--subject GROUP]
     python compare/check_model.py --protocol list
 
-Outputs in --out (default results/check_model/): check.csv, check.json, report.md, figures/check_accel.png,
-figures/check_force_compression.png, the patched model; protocol.csv with --protocol. Exit code: 0 every graded
-metric passes, 1 some fail, 2 bad input.
+Outputs in --out (default results/check_model/): check.csv, check.json, report.md, figures/, the patched model;
+protocol.csv with --protocol. Exit code: 0 every graded metric passes, 1 some fail, 2 bad input.
 """
 from __future__ import annotations
 
@@ -24,9 +23,9 @@ from hertz_head_drop.compare.check_grade import (ECCENTRIC_LIMIT, GRADED, ROTATE
                                                  first_impact, load_params, model_engines, reference_scene)
 from hertz_head_drop.compare.check_report import console_lines
 from hertz_head_drop.compare.check_stages import Checker  # noqa: F401 (the library's names, as before the split)
-from hertz_head_drop.engines import EngineError, TimestepTooCoarseError
+from hertz_head_drop.engines import TimestepTooCoarseError
 from hertz_head_drop.engines.user_model import CheckError
-from hertz_head_drop.scenes import SceneError, registry
+from hertz_head_drop.scenes import registry
 
 
 def _parser() -> argparse.ArgumentParser:
