@@ -41,3 +41,12 @@ def hunt_crossley_ode(m: float, k: float, v0: float, alpha: float = 0.0, g: floa
     F = np.maximum(k * np.clip(x, 0, None) ** 1.5 * (1 + alpha * v), 0)
     return {"peak_accel_g": F.max() / m / g, "pulse_width_ms": s.t_events[0][0] * 1e3,
             "max_compression_mm": x.max() * 1e3, "peak_force_N": float(F.max()), "e": -s.y_events[0][0][1] / v0}
+
+
+def alpha_for_restitution(m: float, k: float, v0: float, e: float, g: float = 9.81) -> float:
+    """alpha (s/m) whose rebound in :func:`hunt_crossley_ode` is ``e``: Brent on the tests' own ODE
+    (e falls with alpha from the elastic value; the bracket's top, 10 x the HC closed form 1.5 (1 - e)
+    / v0, is past the root for every e tried)."""
+    from scipy import optimize
+    return optimize.brentq(lambda a: hunt_crossley_ode(m, k, v0, a, g)["e"] - e, 0.0, 10 * 1.5 * (1 - e) / v0,
+                           xtol=1e-14, rtol=1e-12)

@@ -2,8 +2,9 @@
 e falls with impact speed) and alpha re-derived per impact speed (e the target at every height by
 construction) is offered on the command line too: ``export --restitution E --alpha-mode constant``.
 
-Oracle: the tests' own ODE (``tests/helpers.hunt_crossley_ode``) with one alpha, solved here by
-bisection for e = 0.75 at 0.3 m (the median tuned height), at every exported height."""
+Oracle: the tests' own ODE (``tests/helpers.hunt_crossley_ode``) with one alpha, solved on that ODE
+for e = 0.75 at 0.3 m (the median tuned height; ``helpers.alpha_for_restitution``), at every
+exported height."""
 from __future__ import annotations
 
 import json
@@ -13,17 +14,9 @@ import pytest
 
 from hertz_head_drop import cli
 from hertz_head_drop.scenes import registry
-from tests.helpers import hunt_crossley_ode, require
+from tests.helpers import alpha_for_restitution, hunt_crossley_ode, require
 
 E, G, HEIGHTS = 0.75, 9.81, (0.15, 0.3, 2.0)
-
-
-def _alpha(m, k, v0, e):
-    lo, hi = 0.0, 5.0
-    for _ in range(50):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if hunt_crossley_ode(m, k, v0, mid)["e"] > e else (lo, mid)
-    return 0.5 * (lo + hi)
 
 
 def test_export_alpha_mode_constant_gives_the_speed_dependent_restitution_of_one_alpha(tmp_path, capsys):
@@ -37,7 +30,7 @@ def test_export_alpha_mode_constant_gives_the_speed_dependent_restitution_of_one
     rec = json.loads(path.read_text())
     s = registry.drop("9mo", "aluminium", 0.3)
     m, k = s.mass_kg, s.stiffness_N_per_m1p5
-    alpha = _alpha(m, k, math.sqrt(2 * G * 0.3), E)
+    alpha = alpha_for_restitution(m, k, math.sqrt(2 * G * 0.3), E)
     by_h = {round(a["height_m"], 9): a for a in rec["achieved"]}
     es = []
     for h in HEIGHTS:

@@ -4,7 +4,7 @@ patch is not MuJoCo's (OpenSim's HuntCrossleyForce, PyBullet's contactStiffness/
 
 Oracles, none taken from the code under test:
 * the graded reference column equals the tests' own ODE (``tests/helpers.hunt_crossley_ode``) with
-  alpha solved here for e = 0.75 by bisection on that ODE;
+  alpha solved for e = 0.75 on that ODE (``helpers.alpha_for_restitution``);
 * the patched model's own rebound, measured by dropping the patched file again through the engine
   (isolate + simulate_head), equals the export's recorded restitution at that height;
 * a stage's PASS is exactly |departure| <= its tolerance.
@@ -20,25 +20,16 @@ import pytest
 from hertz_head_drop import cli, engines
 from hertz_head_drop.engines.metrics import metrics
 from hertz_head_drop.scenes import registry
-from tests.helpers import hunt_crossley_ode, require
+from tests.helpers import alpha_for_restitution, hunt_crossley_ode, require
 
 E, H, G = 0.75, 0.3, 9.81
-
-
-def _alpha_for(m: float, k: float, v0: float, e: float) -> float:
-    """alpha (s/m) whose ODE rebound is e: bisection on the tests' own ODE (e falls with alpha)."""
-    lo, hi = 0.0, 5.0
-    for _ in range(50):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if hunt_crossley_ode(m, k, v0, mid)["e"] > e else (lo, mid)
-    return 0.5 * (lo + hi)
 
 
 @pytest.fixture(scope="module")
 def ode_9mo():
     s = registry.drop("9mo", "aluminium", H)
     m, k, v0 = s.mass_kg, s.stiffness_N_per_m1p5, math.sqrt(2 * G * H)
-    return s, hunt_crossley_ode(m, k, v0, _alpha_for(m, k, v0, E)), hunt_crossley_ode(m, k, v0, 0.0)
+    return s, hunt_crossley_ode(m, k, v0, alpha_for_restitution(m, k, v0, E)), hunt_crossley_ode(m, k, v0, 0.0)
 
 
 def _export_and_check(engine: str, tmp_path, capsys):

@@ -12,9 +12,8 @@ import math
 
 import pandas as pd
 import pytest
-from scipy import optimize
 
-from tests.helpers import hunt_crossley_ode, require
+from tests.helpers import alpha_for_restitution, hunt_crossley_ode, require
 from tests.user_models import HEAD_MASS_KG, head_on_torso_mjcf
 
 require("mujoco")
@@ -29,12 +28,6 @@ from hertz_head_drop.engines.mujoco.whole_model import prepare_whole_model  # no
 from hertz_head_drop.scenes import registry  # noqa: E402
 
 E, H, G, TORSO_KG = 0.75, 0.3, 9.81, 3.0
-
-
-def _alpha(m: float, k: float, v0: float) -> float:
-    """alpha whose ODE rebound is E (bracket: 0 gives e = 1; the HC closed form overshoots below e)."""
-    return optimize.brentq(lambda a: hunt_crossley_ode(m, k, v0, a)["e"] - E, 0.0, 10 * 1.5 * (1 - E) / v0,
-                           xtol=1e-14, rtol=1e-12)
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +50,7 @@ def test_whole_model_patched_with_a_damped_export_rebounds_as_the_ode(run):
     m_eff = per["m_eff_kg"]
     assert m_eff == pytest.approx(HEAD_MASS_KG + TORSO_KG, rel=1e-9)        # the torso is behind the head
     assert check["applied_whole"]["effective_mass_kg"] == pytest.approx(m_eff, rel=1e-9)
-    want = hunt_crossley_ode(m_eff, k, v0, _alpha(m_eff, k, v0))
+    want = hunt_crossley_ode(m_eff, k, v0, alpha_for_restitution(m_eff, k, v0, E))
     # the patched file check_model wrote, dropped as check_model drops it: the same numbers as its record
     head = isolate_mujoco(check["whole_model"]["model"], body="head")
     tr, _ = simulate_whole_mujoco(prepare_whole_model(head, 1e-4, G), H, G, 0.1)
@@ -74,7 +67,7 @@ def test_isolated_head_patched_with_a_damped_export_is_graded_against_hunt_cross
     check, rows = run
     s = registry.drop("9mo", "aluminium", H)
     k, v0 = s.stiffness_N_per_m1p5, math.sqrt(2 * G * H)
-    want = hunt_crossley_ode(HEAD_MASS_KG, k, v0, _alpha(HEAD_MASS_KG, k, v0))
+    want = hunt_crossley_ode(HEAD_MASS_KG, k, v0, alpha_for_restitution(HEAD_MASS_KG, k, v0, E))
     assert "(1 + alpha xdot)" in check["reference"]["law"] and "restitution 0.75" in check["reference"]["law"]
     applied = rows[rows.stage == "applied"].set_index("metric")
     for q in ("peak_accel_g", "pulse_width_ms", "max_compression_mm"):
@@ -98,7 +91,7 @@ def test_the_whole_model_stage_of_a_damped_check_is_graded_against_the_damped_la
     s = registry.drop("9mo", "aluminium", H)
     k, v0 = s.stiffness_N_per_m1p5, math.sqrt(2 * G * H)
     m_eff = check["whole_model"]["per_height"][0]["m_eff_kg"]
-    alpha = _alpha(HEAD_MASS_KG, k, v0)
+    alpha = alpha_for_restitution(HEAD_MASS_KG, k, v0, E)
     want, elastic = hunt_crossley_ode(m_eff, k, v0, alpha), hunt_crossley_ode(m_eff, k, v0, 0.0)
     whole = rows[rows.stage == "applied_whole_model"].set_index("metric") if (rows.stage == "applied_whole_model").any() \
         else rows[rows.stage.str.contains("whole")].set_index("metric")
