@@ -35,9 +35,9 @@ OPTIONS: dict[str, str] = {
 }
 
 _NAMES = "|".join(sorted(map(re.escape, OPTIONS), key=len, reverse=True))
-# a keyword not inside a call or an attribute: not after a word character, '.', '(' or ','
-_FLAG_TRUE = re.compile(rf"(?<![\w.(,])({_NAMES})=True\b")
-_WITH_VALUE = re.compile(rf"(?<![\w.(,])({_NAMES})=(?=[^\s=])")
+# a keyword not inside a call or an attribute: not after a word character, '.', '(', ',' or ', '
+_FLAG_TRUE = re.compile(rf"(?<![\w.(,])(?<!, )({_NAMES})=True\b")
+_WITH_VALUE = re.compile(rf"(?<![\w.(,])(?<!, )({_NAMES})=(?=[^\s=])")
 
 
 def for_command_line(text: str) -> str:
