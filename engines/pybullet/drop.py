@@ -11,8 +11,9 @@ Scene set-up (one ``p.DIRECT`` client per engine instance, reused across drops):
 * static plane (GEOM_PLANE) given a practically rigid contact (contactStiffness 1e30,
   contactDamping 0) because Bullet combines the two bodies' stiffnesses in series and
   *adds* their dampings (a plane left at Bullet's default would add damping 0.1);
-* a multibody (not maximal-coordinate) sphere of the head's mass and radius; Bullet
-  derives the solid-sphere inertia 2/5 m R^2 from the shape (checked, stored in info);
+* a multibody (not maximal-coordinate) sphere of the head's mass and radius, loaded from the
+  URDF text the export writes (:func:`engines.pybullet.head_urdf.urdf_text`: one template,
+  issue 24 rule 3), solid-sphere inertia 2/5 m R^2 from the file (stored in info);
 * ``fixedTimeStep = scene.settings.timestep_s``, ``numSubSteps = 0`` (sub-steps would
   divide the reported normal force), linear and angular damping 0, restitution 0
   unless asked (Bullet multiplies the two bodies' restitutions, so the plane gets 1);
@@ -41,6 +42,7 @@ Pitfall found here: PyBullet's default ``contactSlop`` 1e-5 m shifts the spring
 from __future__ import annotations
 
 import math
+import re
 from functools import lru_cache
 from pathlib import Path
 from typing import Any, Callable
@@ -50,7 +52,8 @@ import numpy as np
 from hertz_head_drop.engines.base import MIN_STEPS_PER_PULSE, STEPS_AFTER_REBOUND, EngineError, Trajectory, require_steps
 from hertz_head_drop.engines.metrics import _crossing
 from hertz_head_drop.engines.hertz import pulse_and_compression
-from hertz_head_drop.engines.pybullet.quiet import import_pybullet, silenced
+from hertz_head_drop.engines.pybullet.head_urdf import load_head, urdf_text
+from hertz_head_drop.engines.pybullet.quiet import import_pybullet
 from hertz_head_drop.scenes import DropScene
 
 PLANE_STIFFNESS = 1e30      # effectively rigid in series with the head's K
@@ -188,10 +191,17 @@ class PybulletEngine:
         C = float(opts.get("contactDamping", self.contact_damping))
         return (None if K is None else float(K)), C
 
+    def head_urdf(self, scene: DropScene, K: float, C: float) -> str:
+        """The URDF text of the simulated head (:func:`.head_urdf.urdf_text`, the export's template):
+        the scene's mass and radius, contactStiffness ``K`` (N/m), contactDamping ``C`` (N s/m), this
+        engine's lateral friction (a head name that is not a plain word is written with ``_``s: it
+        names the robot in XML and changes no number)."""
+        return urdf_text(re.sub(r"[^A-Za-z0-9_.-]", "_", scene.head.name), scene.mass_kg, scene.head.radius_m, K, C, self.lateral_friction)
+
     def _build(self, scene: DropScene, K0: float, C: float) -> int:
         p, cid = self._p, self.client_id
         p = self._p
-        R, m = scene.head.radius_m, scene.mass_kg
+        R = scene.head.radius_m
         p.resetSimulation(physicsClientId=cid)
         p.setGravity(0, 0, -scene.gravity_mps2, physicsClientId=cid)
         p.setPhysicsEngineParameter(fixedTimeStep=float(scene.settings.timestep_s), numSubSteps=0, contactSlop=self.contact_slop,
@@ -201,15 +211,11 @@ class PybulletEngine:
         p.changeDynamics(plane, -1, contactStiffness=PLANE_STIFFNESS, contactDamping=0.0,
                          lateralFriction=1.0, restitution=1.0 if self.restitution > 0 else 0.0,
                          physicsClientId=cid)
-        if self.urdf_path is not None:
-            with silenced():  # urdfdom / b3Warning lines
-                head = p.loadURDF(self.urdf_path, basePosition=[0, 0, R], useFixedBase=False,
-                                  flags=p.URDF_USE_INERTIA_FROM_FILE, useMaximalCoordinates=False, physicsClientId=cid)
+        if self.urdf_path is not None:   # the user's URDF: its <contact> block supplies K, C, friction
+            head = load_head(p, cid, R, urdf=self.urdf_path)
             p.changeDynamics(head, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=cid)
-        else:
-            shape = p.createCollisionShape(p.GEOM_SPHERE, radius=R, physicsClientId=cid)
-            head = p.createMultiBody(baseMass=m, baseCollisionShapeIndex=shape, basePosition=[0, 0, R],
-                                     useMaximalCoordinates=False, physicsClientId=cid)
+        else:   # the export's template (rule 3): the URDF text the export writes, with K0, C, friction
+            head = load_head(p, cid, R, text=self.head_urdf(scene, K0, C))
             p.changeDynamics(head, -1, linearDamping=0.0, angularDamping=0.0,
                              contactStiffness=K0, contactDamping=C, lateralFriction=self.lateral_friction,
                              restitution=self.restitution, physicsClientId=cid)

@@ -1,13 +1,14 @@
-"""The files a PyBullet export writes, as text: the head URDF and the ``changeDynamics``
-snippet (its constants from the export record, then fixed helper functions: the set-up, the
-per-step Hertz stiffness, the penetration of a link). :mod:`.export` fills them in.
+"""The files a PyBullet export writes, as text: the head URDF (:func:`.head_urdf.urdf_text`, the
+engine's own template) and the ``changeDynamics`` snippet (its constants from the export record,
+then fixed helper functions: the set-up, the per-step Hertz stiffness, the penetration of a link). :mod:`.export` fills them in.
 """
 from __future__ import annotations
 
 from typing import Any
 
-from hertz_head_drop.engines.export_text import achieved_line, xml_comment
+from hertz_head_drop.engines.export_text import achieved_line
 from hertz_head_drop.engines.pybullet.drop import PLANE_STIFFNESS
+from hertz_head_drop.engines.pybullet.head_urdf import urdf_text  # noqa: F401  (the export's URDF: the engine's template)
 from hertz_head_drop.io import provenance_line
 
 # the snippet's functions after its constants (the plane's stiffness is the only value in them)
@@ -66,41 +67,6 @@ def penetration(body, link, plane, client):
     vz = v[2] + w[0] * r[1] - w[1] * r[0]     # z of v + w x r
     return max(-c[8], 0.0), -vz
 ''' % {"plane_stiffness": PLANE_STIFFNESS}
-
-
-def urdf_text(name: str, mass_kg: float, radius_m: float, stiffness: float, damping: float,
-              lateral_friction: float, engine_version: str | None = None, status: str = "") -> str:
-    """URDF of a solid-sphere head with an explicit <contact> block (the comment names the
-    PyBullet version the contact was tuned with and ``status``: achieved errors, provenance)."""
-    tuned = f" with PyBullet {engine_version}" if engine_version else ""
-    tuned += f". {xml_comment(status)}" if status else ""
-    I = 0.4 * mass_kg * radius_m ** 2
-    r = repr(float(radius_m))
-    return f"""<?xml version="1.0"?>
-<!-- {name} head for PyBullet: solid sphere, one constant contactStiffness fitted to Hertz by least squares{tuned} (see the JSON). -->
-<robot name="{name}_head">
-  <link name="head">
-    <contact>
-      <lateral_friction value="{float(lateral_friction)!r}"/>
-      <stiffness value="{float(stiffness)!r}"/>
-      <damping value="{float(damping)!r}"/>
-    </contact>
-    <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="{float(mass_kg)!r}"/>
-      <inertia ixx="{I!r}" ixy="0" ixz="0" iyy="{I!r}" iyz="0" izz="{I!r}"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="{r}"/></geometry>
-    </visual>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="{r}"/></geometry>
-    </collision>
-  </link>
-</robot>
-"""
 
 
 def _status_text(meta: dict[str, Any]) -> str:
