@@ -134,3 +134,24 @@ def test_engine_head_is_loaded_from_urdf_text(kw):
                      kw.get("lateral_friction", 0.5))
     assert spy.urdfs == [want]
     assert spy.multibodies == 1
+
+
+def test_a_head_name_that_is_not_a_word_still_simulates():
+    """The template names the robot after the head; a custom head called ``a<b & c"`` would make the URDF
+    invalid XML, so the engine writes it with ``_``s (no number depends on the name)."""
+    import dataclasses
+    import xml.etree.ElementTree as ET
+    sc = registry.drop("9mo", "aluminium", 0.3)
+    odd = dataclasses.replace(sc, head=dataclasses.replace(sc.head, name='a<b & c"'))
+    eng = PybulletEngine(contact_stiffness=3e5)
+    try:
+        assert ET.fromstring(eng.head_urdf(odd, 3e5, 0.0)).get("name") == "a_b___c__head"
+        np.testing.assert_array_equal(eng.simulate(odd).x_m, eng.simulate(sc).x_m)
+    finally:
+        eng.close()
+
+
+def test_load_head_takes_one_source():
+    from hertz_head_drop.engines.pybullet.head_urdf import load_head
+    with pytest.raises(ValueError, match="exactly one of urdf="):
+        load_head(None, 0, 0.08)

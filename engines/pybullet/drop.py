@@ -126,7 +126,8 @@ class PybulletEngine:
     step. restitution: Bullet restitution of the head (0 = off). contact_slop: PyBullet's
     global ``contactSlop`` (default here 0, Bullet's 1e-5 m shifts the spring to
     ``K (x - slop)``; a slop of ~1.5 mm acts as a dead zone that mimics Hertz's soft onset). urdf_path: load the head
-    from a URDF (its ``<contact>`` block supplies K, C, friction) instead of building it.
+    from the user's URDF (its ``<contact>`` block supplies K, C, friction) instead of the export's
+    template :func:`.head_urdf.urdf_text` filled in with this engine's K, C and friction.
     """
 
     name = "pybullet"
