@@ -20,3 +20,18 @@ def test_python_the_user_types_is_left_alone():
 def test_every_option_is_a_flag_and_every_keyword_an_identifier():
     assert all(k.isidentifier() and v.startswith("--") and " " not in v for k, v in OPTIONS.items())
     assert len(set(OPTIONS.values())) == len(OPTIONS)
+
+
+def test_a_keyword_named_without_a_value_is_the_option_alone():
+    assert for_command_line("give subject=... (neonate, 5mo)") == "give --subject (neonate, 5mo)"
+    assert for_command_line("check_model: whole_model=True: the root body") == "check_model: --whole-model: the root body"
+    assert for_command_line("(duration_s=S simulates longer)") == "(--duration S simulates longer)"
+
+
+def test_a_bracketed_remark_or_a_list_is_text_but_a_call_is_python():
+    assert for_command_line("a sphere (geom=NAME picks one)") == "a sphere (--geom NAME picks one)"
+    assert for_command_line("scenarios=... grades your own fall, isolated_only=True the head alone") == \
+        "--scenario grades your own fall, --isolated-only the head alone"
+    assert for_command_line("hhd.export(scene, out_dir=d, force=True) (or force=True)") == \
+        "hhd.export(scene, out_dir=d, force=True) (or --force)"
+    assert for_command_line("f(g(x), mass_kg=2)") == "f(g(x), mass_kg=2)"
