@@ -33,6 +33,7 @@ from hertz_head_drop.errors import HHDError
 from hertz_head_drop.options import command_line, export_parser
 from hertz_head_drop.scenes import EngineSettings, SceneError
 from hertz_head_drop.scenes.options import parse_heights, scene_from_args
+from hertz_head_drop.flags import for_command_line
 
 
 def _check(a) -> None:
@@ -75,7 +76,8 @@ def main(argv=None) -> int:
     try:
         res = _run(a, argv)
     except HHDError as e:
-        print(f"error: {e.for_command_line() if hasattr(e, 'for_command_line') else e}", file=sys.stderr)
+        print(f"error: {e.for_command_line() if hasattr(e, 'for_command_line') else for_command_line(str(e))}",
+              file=sys.stderr)
         return 2
     print(json.dumps(res.record, indent=2, default=str) if a.json else "\n".join(res.lines()))
     for note in res.strain_notes:

@@ -129,12 +129,12 @@ def extrapolation_notes(doc: dict[str, Any], scene) -> list[str]:
         if outside:
             where = f"{lo:g} m only" if len(set(hs)) == 1 else f"{lo:g}-{hi:g} m"
             notes.append(f"height {h:g} m lies outside the file's tuned heights ({where}); its achieved errors do "
-                         "not cover it: re-export with --heights including it")
+                         "not cover it: re-export with heights_m=... including it")
     dt_file = doc.get("timestep_s")
     dt = float(scene.settings.timestep_s)
     if dt_file is not None and not math.isclose(float(dt_file), dt, rel_tol=1e-9):
         notes.append(f"timestep {dt:g} s differs from the file's tuned timestep {float(dt_file):g} s; the contact "
-                     f"law holds only there: use --timestep {float(dt_file):g} or re-export at {dt:g}")
+                     f"law holds only there: use timestep_s={float(dt_file):g} or re-export at {dt:g}")
     m_file = doc.get("mass_kg")
     if m_file is not None and not math.isclose(float(m_file), scene.mass_kg, rel_tol=1e-6):
         notes.append(f"head mass {scene.mass_kg:g} kg differs from the file's {float(m_file):g} kg (the engine's "

@@ -66,8 +66,8 @@ class Protocol:
         if not self.uses_subject_corridor:
             return self.peak_low_g, self.peak_high_g, f"{self.regulation}: {self.peak_low_g:g}-{self.peak_high_g:g} g"
         if subject is None:
-            raise ProtocolError(f"--protocol {self.name}: the corridor is an age group's (test mean +- 1 SD); "
-                                f"give --subject ({', '.join(registry.GROUPS)})")
+            raise ProtocolError(f"protocol={self.name}: the corridor is an age group's (test mean +- 1 SD); "
+                                f"give subject=... ({', '.join(registry.GROUPS)})")
         return infant_corridor(subject, height_m)
 
 
@@ -82,7 +82,7 @@ def infant_corridor(subject: str, height_m: float) -> tuple[float, float, str]:
                 m, sd = float(r["mean"]), float(r["sd"])
                 return m - sd, m + sd, f"{r['table']}: {want} test {m:g} +- {sd:g} g"
     raise ProtocolError(f"no infant corridor for subject {subject!r} at {height_m:g} m (the paper prints no SD "
-                        "there); use --subject neonate, or a protocol with a stated corridor")
+                        "there); use subject=neonate, or a protocol with a stated corridor")
 
 
 def load() -> dict[str, Protocol]:
@@ -107,7 +107,7 @@ def get(name: str) -> Protocol:
     protos = load()
     key = str(name).strip().lower().replace("-", "_")
     if key not in protos:
-        raise ProtocolError(f"unknown --protocol {name!r}; valid: {', '.join(protos)} (or --protocol list)")
+        raise ProtocolError(f"unknown protocol={name!r}; valid: {', '.join(protos)} (or protocol=list)")
     return protos[key]
 
 
@@ -192,7 +192,7 @@ def corridor_middle_k(p: Protocol, mass_kg: float, subject: str | None = None) -
     """k (N/m^1.5) for the corridor's middle at every height (geometric mean over heights when
     there are several) and, per height, the corridor and its k range."""
     if not (mass_kg and mass_kg > 0 and math.isfinite(mass_kg)):
-        raise ProtocolError(f"--mass {mass_kg!r}: give the head's mass in kg (> 0), e.g. --mass 4.54")
+        raise ProtocolError(f"mass_kg={mass_kg!r}: give the head's mass in kg (> 0), e.g. mass_kg=4.54")
     rows = []
     for h in p.heights_m:
         lo, hi, src = p.corridor(h, subject)

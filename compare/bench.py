@@ -45,6 +45,7 @@ from hertz_head_drop import io
 from hertz_head_drop.compare.bench_table import markdown, readme_table  # noqa: F401 (readme_table: tools/docs_tables.py)
 from hertz_head_drop.compare.benchmark import ROOT, run_benchmark
 from hertz_head_drop.errors import HHDError
+from hertz_head_drop.flags import for_command_line
 
 
 def main(argv=None) -> int:
@@ -59,11 +60,11 @@ def main(argv=None) -> int:
     try:
         io.check_writable(a.out)
     except HHDError as e:
-        print(f"bench: error: {e}", file=sys.stderr)
+        print(f"bench: error: {for_command_line(str(e))}", file=sys.stderr)
         return 2
     doc = run_benchmark(a.smoke, a.skip_run_all, a.with_tests,
                         progress=lambda name: print(f"[bench] {name} ...", file=sys.stderr, flush=True))
-    md = markdown(doc)
+    md = for_command_line(markdown(doc))
     io.write_json(a.out / "bench.json", doc)
     io.write_text(a.out / "bench.md", md + "\n")
     print(md)

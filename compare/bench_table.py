@@ -20,7 +20,7 @@ def readme_table(doc: dict) -> str:
     L = ["| what | measured | target |", "|---|---|---|"]
     full, full1, quick = (_get(doc, "run_all", lambda r, x=x: r["run"] == x) for x in ("full", "full, 1 worker", "quick"))
     if full or quick:
-        L.append(f"| `run_all.py` full (2 workers / 1 worker) / `--quick` | "
+        L.append(f"| `run_all.py` full (2 workers / 1 worker) / `quick=True` | "
                  f"{fmt(full and full['wall_s'], '.1f')} s / {fmt(full1 and full1['wall_s'], '.1f')} s / "
                  f"{fmt(quick and quick['wall_s'], '.1f')} s | <= {TARGETS['run_all_full_s']:g} s full |")
         peak = max(r.get("largest_process_peak_mib_so_far", 0) for r in doc["sections"]["run_all"] if "error" not in r)

@@ -67,10 +67,10 @@ def parse_heights(heights_m, allow_high: bool = True):
         try:
             heights_m = [float(v) for v in heights_m.split(",") if v.strip()]
         except ValueError:
-            raise CheckError(f"check_model: --heights {heights_m!r} must be comma-separated heights in m, "
+            raise CheckError(f"check_model: heights_m={heights_m!r} must be comma-separated heights in m, "
                              "e.g. 0.15,0.30") from None
     for h in heights_m or ():
-        registry.check_height(h, allow_high, "--heights")
+        registry.check_height(h, allow_high, "heights_m")
     return heights_m
 
 
@@ -78,7 +78,7 @@ def resolve_protocol(protocol: str | None, subject: str | None, heights_m, surfa
     """(the Protocol or None, heights m, surface): a protocol sets the heights and surface."""
     if protocol is None:
         if subject is None:
-            raise CheckError("check_model: --subject is required (e.g. --subject 9mo), unless --protocol NAME is given")
+            raise CheckError("check_model: subject=... is required (e.g. subject=9mo), unless protocol=NAME is given")
         return None, (DEFAULT_HEIGHTS_M if heights_m is None else heights_m), surface or "aluminium"
     from hertz_head_drop.compare import protocols
     try:
@@ -86,11 +86,11 @@ def resolve_protocol(protocol: str | None, subject: str | None, heights_m, surfa
     except protocols.ProtocolError as e:
         raise CheckError(f"check_model: {e}") from None
     given = ",".join(f"{h:g}" for h in heights_m) if heights_m is not None else None
-    for opt, val in (("--heights", given), ("--surface", surface)):
+    for opt, val in (("heights_m", given), ("surface", surface)):
         if val is not None:
-            raise CheckError(f"check_model: --protocol {p.name} sets the drop heights and surface; drop {opt} {val}")
+            raise CheckError(f"check_model: protocol={p.name} sets the drop heights and surface; drop {opt}={val}")
     if p.uses_subject_corridor and subject is None:
-        raise CheckError(f"check_model: --protocol {p.name} grades against an age group's corridor; give --subject "
+        raise CheckError(f"check_model: protocol={p.name} grades against an age group's corridor; give subject=... "
                          "(neonate, 5mo, 9mo, 11mo)")
     return p, list(p.heights_m), p.surface
 
@@ -101,7 +101,7 @@ def protocol_grade(p, model_path, body, geom, engine: str, timestep_s, mass_kg, 
     from hertz_head_drop.compare import protocols
     dt = timestep_s if timestep_s is not None else DEFAULT_TIMESTEP_S
     if not (dt > 0 and math.isfinite(dt)):
-        raise CheckError(f"check_model: --timestep {timestep_s!r} must be > 0 s (e.g. 1e-4)")
+        raise CheckError(f"check_model: timestep_s={timestep_s!r} must be > 0 s (e.g. 1e-4)")
     try:
         return protocols.check_protocol(p, model_path, body, geom, engine, dt, mass_kg=mass_kg, subject=subject,
                                         impact_site=impact_site)[0]
@@ -114,8 +114,8 @@ def _protocol_only(p, model_path, body, geom, engine, timestep_s, mass_kg, out, 
     """``protocol`` without ``subject``: only the protocol's own grading (no infant Hertz law)."""
     for opt, val in age_group.items():
         if val:
-            raise CheckError(f"check_model: --{opt.replace('_', '-')} grades against an age group's law; "
-                             "give --subject with it")
+            raise CheckError(f"check_model: {opt}=... grades against an age group's law; "
+                             "give subject=... with it")
     out = io.check_writable(Path(out))
     prec = protocol_grade(p, model_path, body, geom, engine, timestep_s, mass_kg, None, impact_site)
     return CheckResult({"passed": prec["passed"], "protocol": prec}, out, protocol=prec, protocol_only=True)
@@ -125,13 +125,13 @@ def _inputs(engine, whole_model, subject, surface, heights_m, tol_pct, hic_tol_p
     """The checked inputs (in the order they are refused): (backend, subject, heights, params, dt)."""
     checkable = model_engines()
     if engine not in checkable:
-        raise CheckError(f"check_model: --engine {engine!r}; valid: {', '.join(checkable)}")
+        raise CheckError(f"check_model: engine={engine!r}; valid: {', '.join(checkable)}")
     backend = engines.backend(engine)
     if whole_model and not backend.whole_model:
         whole = [engines.backend(n) for n in checkable if engines.backend(n).whole_model]
-        raise CheckError(f"check_model: --whole-model is {', '.join(b.label for b in whole) or 'no engine'} only "
+        raise CheckError(f"check_model: whole_model=True is {', '.join(b.label for b in whole) or 'no engine'} only "
                          "(it drops the whole model through the engine's own model loader); use "
-                         + " or ".join(f"--engine {b.name}" for b in whole))
+                         + " or ".join(f"engine={b.name}" for b in whole))
     try:
         subject_c = registry.canonical_subject(subject)
         registry.surface(surface)
@@ -139,7 +139,7 @@ def _inputs(engine, whole_model, subject, surface, heights_m, tol_pct, hic_tol_p
         raise CheckError(f"check_model: {e}") from None
     heights = [float(h) for h in heights_m]
     if not heights or any(not (h > 0 and math.isfinite(h)) for h in heights):
-        raise CheckError(f"check_model: --heights {heights_m!r} must be drop heights > 0 in m, e.g. 0.15,0.30")
+        raise CheckError(f"check_model: heights_m={heights_m!r} must be drop heights > 0 in m, e.g. 0.15,0.30")
     for t in (tol_pct, hic_tol_pct):
         if not (t > 0 and math.isfinite(t)):
             raise CheckError(f"check_model: tolerance {t!r} must be a percentage > 0")
@@ -147,13 +147,13 @@ def _inputs(engine, whole_model, subject, surface, heights_m, tol_pct, hic_tol_p
     dt = float(timestep_s) if timestep_s is not None else float(
         (params or {}).get("timestep_s") or DEFAULT_TIMESTEP_S)
     if not (dt > 0 and math.isfinite(dt)):
-        raise CheckError(f"check_model: --timestep {timestep_s!r} must be > 0 s (e.g. 1e-4)")
+        raise CheckError(f"check_model: timestep_s={timestep_s!r} must be > 0 s (e.g. 1e-4)")
     return backend, subject_c, heights, params, dt
 
 
 def _check_later_inputs(duration_s, impact_site) -> None:
     if duration_s is not None and not (duration_s > 0 and math.isfinite(duration_s)):
-        raise CheckError(f"check_model: --duration {duration_s!r} must be > 0 s (e.g. 0.3)")
+        raise CheckError(f"check_model: duration_s={duration_s!r} must be > 0 s (e.g. 0.3)")
     if impact_site is not None:
         from hertz_head_drop.engines.user_model import impact_direction
         impact_direction(impact_site)   # bad input refused before anything runs
@@ -168,13 +168,13 @@ def _head_notes(head, subject_c: str, m_strike: float) -> None:
             f"effective mass there is {m_strike:.4g} kg = {m_strike / head.mass_kg:.2f} of its {head.mass_kg:.4g} kg "
             f"(limit {ECCENTRIC_LIMIT:g}); the head turns about the contact while the reference is a centred Hertz "
             "strike of the full mass, so the departures mix the contact law with that rotation "
-            "(--impact-site picks a strike under the centre of mass)")
+            "(impact_site=... picks a strike under the centre of mass)")
     subj_head = registry.subject(subject_c)
     from hertz_head_drop.engines.user_model import MASS_PLAUSIBLE_FACTOR
     if abs(math.log(head.mass_kg / subj_head.mass_kg)) > math.log(MASS_PLAUSIBLE_FACTOR):
         head.notes.append(f"implausible head mass for this comparison: {head.mass_kg:.4g} kg ({head.mass_source}) is "
                           f"{head.mass_kg / subj_head.mass_kg:.2g} x the {subject_c} head's {subj_head.mass_kg:.4g} kg "
-                          f"(warned beyond {MASS_PLAUSIBLE_FACTOR:g} x either way); check the mass, or pass --mass KG")
+                          f"(warned beyond {MASS_PLAUSIBLE_FACTOR:g} x either way); check the mass, or pass mass_kg=KG")
 
 
 def _model_timestep_note(head, ck: Checker, subject_c: str, heights, dt: float, patches_timestep: bool) -> None:
@@ -194,7 +194,7 @@ def _model_timestep_note(head, ck: Checker, subject_c: str, heights, dt: float, 
             f"the shortest Hertz pulse here ({pulse_s * 1e3:.2f} ms); at least {MIN_STEPS_PER_PULSE} are needed, so "
             f"at its own timestep no contact parameters can reproduce the infant pulse. This check ran at "
             f"{dt:g} s; set the model's timestep <= {pulse_s / MIN_STEPS_PER_PULSE:.2g} s"
-            + (" (the patched model written with --apply has it)" if patches_timestep else ""))
+            + (" (the patched model written with apply=... has it)" if patches_timestep else ""))
 
 
 def _stages(ck: Checker, backend, head, params, body, geom, mass_kg, out, heights, dt, whole_model):
@@ -227,8 +227,8 @@ def _falls(backend, engine, model_path, head, heights, subject_c, ck, dt, patche
     if isolated_only or not scenarios:
         return []
     if not backend.whole_model:
-        raise CheckError(f"check_model: --scenario steps the whole model, which --engine {engine} cannot here; "
-                         "use --engine mujoco with an MJCF model")
+        raise CheckError(f"check_model: scenarios=... steps the whole model, which engine={engine} cannot here; "
+                         "use engine=mujoco with an MJCF model")
     return own_fall.scenario_stage(model_path, head.body_name, scenarios, subject_c, ck.surface, dt,
                                    patched=patched, params=apply, floor=floor, keyframe=keyframe,
                                    restitution=restitution, package_roots=package_roots,
@@ -281,7 +281,7 @@ def check(model_path, subject: str | None = None, body: str | None = None, geom:
           restitution: float | None = None, damping_formula: str = "exact", impact_site: str | None = None,
           package_roots=None, duration_s: float | None = None, scenarios=None, floor=None,
           keyframe: str | None = None, isolated_only: bool = False, protocol: str | None = None,
-          allow_high: bool = True, write: bool = True) -> CheckResult:
+          allow_high: bool = True, write: bool = True, wording=None) -> CheckResult:
     """Run the check and (``write``) write every output from its result (:func:`write_outputs`).
 
     ``heights_m`` (default 0.15, 0.30 m; a sequence or a comma-separated string; above
@@ -291,14 +291,16 @@ def check(model_path, subject: str | None = None, body: str | None = None, geom:
     grading; without ``subject`` only the protocol is graded. The result's ``record["passed"]``
     is the verdict of the last isolated-head stage (the patched model when ``apply`` is given),
     the ``whole_model`` stage (against the force-law reference in the same model) and the own
-    falls; :attr:`CheckResult.success` adds the protocol's graded rules."""
+    falls; :attr:`CheckResult.success` adds the protocol's graded rules. ``wording`` (default: as
+    the API words it, ``pass mass_kg=KG``) rewords the notes in the written files
+    (``check_model`` passes ``hertz_head_drop.flags.for_command_line``: ``pass --mass KG``)."""
     registry.check_mass(mass_kg)
     heights_m = parse_heights(heights_m, allow_high)
     p, heights_m, surface = resolve_protocol(protocol, subject, heights_m, surface)
     if p is not None and subject is None:
         res = _protocol_only(p, model_path, body, geom, engine, timestep_s, mass_kg, out, impact_site, apply=apply,
                              whole_model=whole_model, restitution=restitution)
-        return write_outputs(res, model_path) if write else res
+        return write_outputs(res, model_path, wording) if write else res
     backend, subject_c, heights, params, dt = _inputs(engine, whole_model, subject, surface, heights_m, tol_pct,
                                                       hic_tol_pct, apply, timestep_s)
     out = io.check_writable(Path(out))
@@ -329,30 +331,43 @@ def check(model_path, subject: str | None = None, body: str | None = None, geom:
     if prec is not None:   # check.json carries the protocol's grading beside the age group's
         record["protocol"] = prec
     res = CheckResult(record, out, rows, fits, runs, head.name, falls, prec)
-    return write_outputs(res, model_path) if write else res
+    return write_outputs(res, model_path, wording) if write else res
 
 
-def write_outputs(res: CheckResult, model_path) -> CheckResult:
-    """Write the check's files from its result, each once; returns the result."""
+def _worded(obj, wording):
+    """``obj`` (a JSON record) with each string passed through ``wording``."""
+    if isinstance(obj, str):
+        return wording(obj)
+    if isinstance(obj, dict):
+        return {k: _worded(v, wording) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(_worded(v, wording) for v in obj)
+    return obj
+
+
+def write_outputs(res: CheckResult, model_path, wording=None) -> CheckResult:
+    """Write the check's files from its result, each once, their notes worded by ``wording``
+    (default: unchanged); returns the result."""
+    wording = wording or (lambda text: text)
     out = res.out
     if res.protocol is not None:
         from hertz_head_drop.compare import protocols
         lines = protocols.report_lines(res.protocol)
         io.write_csv(out / "protocol.csv", protocols.rules_frame(res.protocol))
     if res.protocol_only:
-        io.write_json(out / "check.json", res.record)
-        io.write_text(out / "report.md", f"# Model check: `{Path(model_path).name}` against {res.protocol['protocol']}"
-                      "\n\n" + "\n".join(lines) + "\n")
+        io.write_json(out / "check.json", _worded(res.record, wording))
+        io.write_text(out / "report.md", wording(f"# Model check: `{Path(model_path).name}` against "
+                                                 f"{res.protocol['protocol']}\n\n" + "\n".join(lines) + "\n"))
         return res
     check_figures.write_figures(out, res.runs, res.head_name)
     io.write_csv(out / "check.csv", res.rows)
-    io.write_json(out / "check.json", res.record)
+    io.write_json(out / "check.json", _worded(res.record, wording))
     if res.falls:
         from hertz_head_drop.compare import own_fall
         io.write_csv(out / "own_falls.csv", pd.DataFrame(own_fall.rows(res.falls)))
     text = report_md(res.record, res.rows, res.fits, res.falls)
     if res.protocol is not None:
         text = text.rstrip("\n") + "\n\n" + "\n".join(lines) + "\n"
-    io.write_text(out / "report.md", text)
+    io.write_text(out / "report.md", wording(text))
     return res
 

@@ -63,7 +63,7 @@ def _safe_metrics(tr) -> tuple[dict, str]:
         if "still in contact" in str(e):
             return out, (f"the head did not rebound within the {tr.t_s[-1] * 1e3:.0f} ms simulated: the contact "
                          "absorbed the impact (a heavily damped contact such as MuJoCo's default solref 0.02 1 is "
-                         "critically damped) or it is still on the plane; pulse width undefined (--duration S "
+                         "critically damped) or it is still on the plane; pulse width undefined (duration_s=S "
                          "simulates longer)")
         return out, f"{_one_line(e)}; pulse width undefined"
 
@@ -139,7 +139,7 @@ def _rigid_note(tr, dt: float) -> str:
     pk = float(F.max() / tr.mass_kg / G_MPS2)
     return (f"the contact is rigid: the head stopped within {n} step(s) of {dt:g} s, so its peak ({pk:.4g} g; "
             f"v0/dt = {v0 / dt / G_MPS2:.4g} g) is set by the timestep, not by the head, and is no measure of it; "
-            "give the head a compliant contact (e.g. --apply an exported calibration)")
+            "give the head a compliant contact (e.g. apply=... an exported calibration)")
 
 
 def force_law_fit(tr, E_star_Pa: float) -> dict:
@@ -180,10 +180,10 @@ def load_params(path, engine: str, subject: str) -> dict:
     try:  # shared checks: missing/corrupt file, other engine, missing numbers; warns on a version change
         params = load(path, engine=engine)
     except ParamsFileError as e:
-        raise CheckError(f"check_model: --apply {_one_line(e)}") from None
+        raise CheckError(f"check_model: apply=... {_one_line(e)}") from None
     want = registry.canonical_subject(subject)
     if params.get("subject") != want:
         raise CheckError(f"check_model: {path.name} was calibrated for subject {params.get('subject')!r}, not {want!r}; "
-                         f"export with --subject {subject} or check with --subject {params.get('subject')}")
+                         f"export with subject={subject} or check with subject={params.get('subject')}")
     return params
 

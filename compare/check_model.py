@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from hertz_head_drop import io
+from hertz_head_drop import flags, io
 from hertz_head_drop.errors import HHDError
 from hertz_head_drop.calibration.restitution_args import add_restitution_args, check_restitution_args
 from hertz_head_drop.compare.check_api import check, protocol_list
@@ -69,8 +69,8 @@ def _parser() -> argparse.ArgumentParser:
 
 def _error_line(e: BaseException) -> str:
     """A bad input's one stderr line: a CheckError as written, a timestep for --timestep, else prefixed."""
-    return (e.for_command_line() if isinstance(e, TimestepTooCoarseError) else str(e) if isinstance(e, CheckError)
-            else f"check_model: {' '.join(str(e).split())}")
+    return flags.for_command_line(e.for_command_line() if isinstance(e, TimestepTooCoarseError) else str(e)
+                            if isinstance(e, CheckError) else f"check_model: {' '.join(str(e).split())}")
 
 
 def main(argv=None) -> int:
@@ -87,11 +87,11 @@ def main(argv=None) -> int:
                     timestep_s=a.timestep, mass_kg=a.mass, whole_model=a.whole_model, restitution=a.restitution,
                     damping_formula=a.damping_formula, impact_site=a.impact_site, package_roots=a.package_root,
                     duration_s=a.duration, scenarios=a.scenario, floor=a.floor, keyframe=a.keyframe,
-                    isolated_only=a.isolated_only, protocol=a.protocol, allow_high=a.allow_high)
+                    isolated_only=a.isolated_only, protocol=a.protocol, allow_high=a.allow_high, wording=flags.for_command_line)
     except HHDError as e:   # a user's bad input; anything else is a bug and keeps its traceback (rule 8)
         print(_error_line(e), file=sys.stderr)
         return 2
-    print("\n".join(console_lines(res)))
+    print("\n".join(map(flags.for_command_line, console_lines(res))))
     return 0 if res.success else 1
 
 

@@ -137,7 +137,7 @@ def whole_model_md(w: dict, rec: dict) -> list[str]:
          "down would give m_eff above it. `mass_at_peak_force_kg` = F / a at the force peak: the mass behind the "
          "head at that instant (it sets the peak acceleration, and is below m_eff when the rest of the body joins "
          "in only later in the pulse).",
-         "- Grading: the native head contact (as found, or patched for this impact with `--apply`) against the "
+         "- Grading: the native head contact (as found, or patched for this impact with `apply=...`) against the "
          "**exact force-law reference in the same whole model**: the native head-plane contact excluded and "
          "F = k x^1.5 (the age group's k) applied at the head's deepest point each step. It is part of the verdict. "
          "`force_law_ratio_at_peak` = F / (k x^1.5) at the native force peak (1 for the Hertz law; x = the head's "
@@ -170,7 +170,7 @@ def _site_md(rec: dict) -> str:
     return (f"impact site **{s['site']}** (head-frame direction {', '.join(f'{v:.3g}' for v in s['direction_head_frame'])}; "
             "+x forehead, +y left, +z crown): turned "
             f"{s['turn_from_reference_pose_deg']:.1f} deg from its reference pose so that this point strikes; the "
-            "--whole-model stage strikes the same site")
+            "whole_model=True stage strikes the same site")
 
 
 

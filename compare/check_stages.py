@@ -89,8 +89,8 @@ class Checker:
             notes.append(f"{stage} {h:g} m: the head turned {tilt:.1f} deg during the graded impact (limit "
                          f"{TILT_LIMIT_DEG:g} deg): the contact point moved and the compression (its centre's drop) "
                          "is partly rotation; the impact is not a centred Hertz strike "
-                         + ("(the pose is the tool's head-leading one: --scenario grades a fall of your own)"
-                            if stage == "whole_model" else "(choose an --impact-site under the centre of mass)"))
+                         + ("(the pose is the tool's head-leading one: scenarios=... grades a fall of your own)"
+                            if stage == "whole_model" else "(choose an impact_site=... under the centre of mass)"))
         fit = force_law_fit(tr, sc.effective_modulus_Pa)
         fit.update(height_m=h, stage=stage, max_tilt_deg=tilt, tilt_over_limit=tilt > TILT_LIMIT_DEG,
                    second_strike_ms=tr.info.get("second_strike_ms", math.nan),

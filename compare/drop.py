@@ -34,6 +34,7 @@ from hertz_head_drop.errors import HHDError
 from hertz_head_drop.options import drop_parser
 from hertz_head_drop.scenes import EngineSettings, SceneError, registry
 from hertz_head_drop.scenes.options import parse_heights, scene_from_args
+from hertz_head_drop.flags import for_command_line
 
 
 def description() -> str:
@@ -69,7 +70,8 @@ def main(argv=None) -> int:
                    damping_formula=a.damping_formula, formula_fix="--damping-formula exact",
                    on_warning=lambda msg: print(f"warning: {msg}", file=sys.stderr))
     except HHDError as e:
-        print(f"error: {e.for_command_line() if hasattr(e, 'for_command_line') else e}", file=sys.stderr)
+        print(f"error: {e.for_command_line() if hasattr(e, 'for_command_line') else for_command_line(str(e))}",
+              file=sys.stderr)
         return 2
     print(json.dumps(res.record, default=str) if a.json else res.table())
     return 0

@@ -38,10 +38,10 @@ def _inline(text: str) -> str:
     return re.sub(r"\*\*([^*]+)\*\*", r"<strong>\1</strong>", t)
 
 
-def _image(alt: str, src: str, base: Path) -> str:
+def _image(alt: str, src: str, base: Path, wording=str) -> str:
     p = (base / src)
     if not p.is_file():
-        return f'<p class="missing">[figure {html.escape(src)} not produced in this run (a --quick or engine-filtered run leaves it out; a failed step is listed under Run status)]</p>'
+        return wording(f'<p class="missing">[figure {html.escape(src)} not produced in this run (a quick=True or engine-filtered run leaves it out; a failed step is listed under Run status)]</p>')
     data = base64.b64encode(p.read_bytes()).decode("ascii")
     return f'<p><img alt="{html.escape(alt)}" src="data:image/png;base64,{data}"></p>'
 
@@ -56,8 +56,8 @@ def _table(lines: list[str]) -> str:
     return "\n".join(out) + "</tbody></table>"
 
 
-def markdown_to_html(md: str, base_dir: Path, title: str = "hertz-head-drop report") -> str:
-    """Convert the report's Markdown to one HTML page; images are read from ``base_dir``."""
+def markdown_to_html(md: str, base_dir: Path, title: str = "hertz-head-drop report", wording=str) -> str:
+    """The report's Markdown as one HTML page (images from ``base_dir``, a missing one's note worded)."""
     base_dir = Path(base_dir)
     body: list[str] = []
     lines = md.splitlines()
@@ -91,7 +91,7 @@ def markdown_to_html(md: str, base_dir: Path, title: str = "hertz-head-drop repo
                     title_at = len(body)
         elif m_img:
             flush()
-            body.append(_image(m_img.group(1), m_img.group(2), base_dir))
+            body.append(_image(m_img.group(1), m_img.group(2), base_dir, wording))
         elif line.startswith("|") and i + 1 < len(lines) and re.fullmatch(r"\|(-+\|)+", lines[i + 1].strip()):
             flush()
             j = i

@@ -386,6 +386,6 @@ def default_scenarios(model_path, head, heights_m, package_roots=None) -> tuple[
     if not n:
         return ()
     head.notes.append(f"the head is attached ({n} other bodies or geoms fall with it): the verdict includes the whole "
-                      "model falling head-first from each height on its own floor (scenario drop:lead:H); --scenario "
-                      "grades your own fall, --isolated-only the isolated head alone")
+                      "model falling head-first from each height on its own floor (scenario drop:lead:H); scenarios=... "
+                      "grades your own fall, isolated_only=True the isolated head alone")
     return tuple(f"drop:lead:{h:g}" for h in heights_m)

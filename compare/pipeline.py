@@ -43,7 +43,8 @@ def default_workers() -> int:
 
 
 def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: bool = True,
-        workers: int | None = None, restitution: float | None = None, damping_formula: str = "exact") -> "RunResult":
+        workers: int | None = None, restitution: float | None = None, damping_formula: str = "exact",
+        wording=None) -> "RunResult":
     """Every step of run_all into ``out``; ``manifest.json`` (written last) lists this run's files.
 
     ``workers``: processes for the engine steps (default :func:`default_workers`; 1 runs
@@ -58,6 +59,9 @@ def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: b
     every file its manifest lists) are deleted when the run starts: a run killed part-way
     never leaves a directory that looks complete, and no stale ``report.*`` or
     ``summary.csv`` can pass for this run's. Other files in ``out`` are left alone.
+
+    ``wording`` (default: as the API words it, ``quick=True``) rewords the report's text
+    (``run_all`` passes ``hertz_head_drop.flags.for_command_line``: ``--quick``).
     """
     out = Path(out)
     remove_earlier_outputs(out)
@@ -72,7 +76,7 @@ def run(out: Path, quick: bool = False, engines=None, subjects=None, progress: b
         if note:
             warnings.warn(note, DampingFormulaWarning, stacklevel=2)
     with io.recording() as written:
-        status = _run(out, quick, engines, subjects, progress, workers, diss)
+        status = _run(out, quick, engines, subjects, progress, workers, diss, wording)
         files = sorted({str(p.relative_to(out)) for p in written if p.is_relative_to(out)})
     status_file = {k: v for k, v in status.items() if k != "console_summary"}
     io.write_json(out / "manifest.json", dict(status_file, provenance=status.get("provenance"), files=files))  # last: its presence means the run finished
@@ -208,7 +212,8 @@ class Context:
         return self._record(job, self.jobs.result(job))
 
 
-def _run(out: Path, quick: bool, engines, subjects, progress: bool, workers: int = 1, diss=None) -> dict:
+def _run(out: Path, quick: bool, engines, subjects, progress: bool, workers: int = 1, diss=None,
+         wording=None) -> dict:
     diss = diss or {}
     engine_list = engines if engines is not None else engine_runs.available()
     # engines left out because their simulator is missing: said in the report, not a failure
@@ -224,19 +229,19 @@ def _run(out: Path, quick: bool, engines, subjects, progress: bool, workers: int
         ctx = Context(out, spec, engine_list, subjects, skipped, jobs)
         for s in ordered:
             ctx.results[s.name] = s.run(ctx)
-        return _finish(ctx, secs, diss)
+        return _finish(ctx, secs, diss, wording or (lambda text: text))
     finally:
         jobs.close()
 
 
-def _finish(ctx: Context, secs, diss) -> dict:
-    """The report (its own step), and the run's status for the manifest."""
+def _finish(ctx: Context, secs, diss, wording) -> dict:
+    """The report (its own step, its text worded by ``wording``), and the run's status for the manifest."""
     console = "\n".join(line for s in secs for line in s.console(ctx))
 
     def write_report():
-        md = report.mark_missing_figures(report.build_markdown(ctx, sections.in_report_order(secs)), ctx.out)
+        md = wording(report.mark_missing_figures(report.build_markdown(ctx, sections.in_report_order(secs)), ctx.out))
         io.write_text(ctx.out / "report.md", md)
-        io.write_text(ctx.out / "report.html", html_report.markdown_to_html(md, ctx.out))
+        io.write_text(ctx.out / "report.html", html_report.markdown_to_html(md, ctx.out, wording=wording))
     ctx.step("report", write_report)
     status = {"steps": ctx.steps, "quick": ctx.quick, "engines": ctx.engines, "skipped_engines": ctx.skipped,
               "subjects": ctx.subjects, "failed_cases": sum(s.failed_cases(ctx) for s in secs), "complete": True,

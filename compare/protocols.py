@@ -48,7 +48,7 @@ SITE_NOT_APPLIED = "not applied: the isolated drop strikes the head's underside"
 OFFAXIS_NOT_MEASURED = ("not measured: the isolated head falls straight down without rotation and the drop "
                         "records the normal contact force only, so this limit is not graded")
 OFFAXIS_NO_SITE = ("not graded: the isolated drop strikes the head's lowest point in its reference pose, not the "
-                   "protocol's site; give --impact-site (e.g. forehead) to strike it there and grade the head-frame "
+                   "protocol's site; give impact_site=... (e.g. forehead) to strike it there and grade the head-frame "
                    "component")
 # the protocol's off-axis component: its index in the head frame (+x forehead, +y left, +z crown; engines.user_model)
 OFFAXIS_HEAD_AXIS = {"lateral": 1, "x": 0}
@@ -211,7 +211,7 @@ def hertz_reference(p: Protocol, mass_kg: float, radius_m: float | None = None, 
     k range (and k/m; E* range for ``radius_m``), the corridor's middle, and the protocol's
     other rules graded on the exact pulse at both ends and the middle (sampled at ``timestep_s``)."""
     if not (mass_kg and mass_kg > 0 and math.isfinite(mass_kg)):
-        raise ProtocolError(f"--mass {mass_kg!r}: give the head's mass in kg (> 0), e.g. --mass 4.54")
+        raise ProtocolError(f"mass_kg={mass_kg!r}: give the head's mass in kg (> 0), e.g. mass_kg=4.54")
     per = []
     for h in p.heights_m:
         lo, hi, src = p.corridor(h, subject)
@@ -313,7 +313,7 @@ def check_protocol(p: Protocol, model_path, body: str | None, geom: str | None, 
             "surface_note": ("the engine's rigid plane (check_model's isolated drop); the protocol's plate is "
                              f"{p.surface}"),
             "site": (f"{site} ({SITE_NOT_APPLIED})" if not head.site else
-                     f"{site}; struck at {head.site['site']} (--impact-site; head-frame direction "
+                     f"{site}; struck at {head.site['site']} (impact_site=...; head-frame direction "
                      f"{', '.join(f'{v:.3g}' for v in head.site['direction_head_frame'])})"),
             "cfc": p.cfc, "per_height": per,
             "passed": all(g["passed"] for g in per), "not_graded": sorted({r for g in per for r in g["not_graded"]}),

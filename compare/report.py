@@ -118,7 +118,7 @@ def mark_missing_figures(md: str, out: Path) -> str:
     def fix(line: str) -> str:
         m = re.fullmatch(r"!\[[^\]]*\]\((figures/[^)]+)\)", line.strip())
         if m and not (out / m.group(1)).is_file():
-            return f"*(figure `{m.group(1)}` not produced in this run: a --quick or engine-filtered run leaves it out; " \
+            return f"*(figure `{m.group(1)}` not produced in this run: a quick=True or engine-filtered run leaves it out; " \
                    "a failed step is listed under Run status)*"
         return line
     return "\n".join(fix(ln) for ln in md.split("\n"))

@@ -30,6 +30,7 @@ from hertz_head_drop.calibration.restitution_args import (add_restitution_args, 
 from hertz_head_drop.compare.pipeline import run  # noqa: E402
 from hertz_head_drop.errors import HHDError  # noqa: E402
 from hertz_head_drop.scenes import SceneError, registry  # noqa: E402
+from hertz_head_drop.flags import for_command_line  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -63,7 +64,7 @@ def main(argv=None) -> int:
         check_restitution_args(args)
         out = io.check_writable(args.out)
     except HHDError as e:
-        print(f"run_all: error: {e}", file=sys.stderr)
+        print(f"run_all: error: {for_command_line(str(e))}", file=sys.stderr)
         return 2
     diss = dissipation_kwargs(args)
     if diss:   # a published closed form gives another e than the one asked: say so, with the fix
@@ -78,7 +79,7 @@ def main(argv=None) -> int:
     from hertz_head_drop.engines.hertz.dissipative import DampingFormulaWarning
     with warnings.catch_warnings():   # said above in the command's words
         warnings.simplefilter("ignore", DampingFormulaWarning)
-        status = run(out, quick=args.quick, engines=engine_list, subjects=subjects, progress=not args.no_progress,
+        status = run(out, wording=for_command_line, quick=args.quick, engines=engine_list, subjects=subjects, progress=not args.no_progress,
                      workers=args.workers, **dissipation_kwargs(args))
     failed = [s for s in status["steps"] if s["status"] != "ok"]
     print(f"\nresults in {out}/ ({time.perf_counter() - t0:.1f} s): report.html, report.md, summary.csv, figures/")

@@ -34,6 +34,7 @@ from hertz_head_drop.compare.sweep_population import (CHUNK, COLUMNS, GROUPS, HE
                                                 ROW_METRICS, SweepError, chunk_rows, population, population_arrays,
                                                 run_sweep, scenes_for, sweep_engines)
 from hertz_head_drop.compare.sweeping import peak_rss_mib, stream_sweep, timed_sweep  # noqa: F401
+from hertz_head_drop.flags import for_command_line
 
 
 def main(argv=None) -> int:
@@ -58,7 +59,7 @@ def main(argv=None) -> int:
             io.check_writable(a.out.parent if str(a.out.parent) else Path("."))
         r = stream_sweep(a.n, a.engine, a.seed, a.workers, a.threads, a.out, a.dask, a.chunk)
     except HHDError as e:
-        print(f"sweep: error: {e}", file=sys.stderr)
+        print(f"sweep: error: {for_command_line(str(e))}", file=sys.stderr)
         return 2
     print(r["summary"].to_string())
     how = f"Dask ({a.dask if isinstance(a.dask, str) else 'local cluster'})" if a.dask is not False \

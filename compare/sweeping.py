@@ -65,7 +65,7 @@ class _Dask(_Windowed):
         try:
             from distributed import Client, LocalCluster
         except ImportError:
-            raise SweepError('sweep: --dask needs the optional extra; install it with pip install '
+            raise SweepError('sweep: dask=True needs the optional extra; install it with pip install '
                              '"hertz-head-drop[dask]" (or pip install "dask[distributed]")') from None
         self.cluster = None
         if address in (None, "", "local"):
@@ -77,7 +77,7 @@ class _Dask(_Windowed):
                 self.client = Client(address, timeout="20s")
             except (OSError, TimeoutError, ValueError) as e:
                 raise SweepError(f"sweep: cannot reach the Dask scheduler at {address!r} ({type(e).__name__}: {e}); "
-                                 "start one with `dask scheduler` or use --dask alone for a local cluster") from None
+                                 "start one with `dask scheduler` or use dask=True alone for a local cluster") from None
         self.window = 4 * max(1, len(self.client.scheduler_info().get("workers", {})) or workers)
 
     def submit(self, fn, *args):

@@ -36,15 +36,12 @@ def target_verdict(achieved: list[dict], tol_pct: float) -> dict[str, Any]:
 
 class ExportExistsError(HHDError, FileExistsError):
     """An export would replace files an earlier export wrote. The message names the API's
-    ``force=True`` / ``out_dir``; :meth:`for_command_line` words the fix as the command's
-    ``--force`` / ``--out``."""
+    ``force=True`` / ``out_dir``; a command words the fix as its ``--force`` / ``--out``
+    (``hertz_head_drop.flags.for_command_line``)."""
 
     def __init__(self, what: str):
         self.what = what
-        super().__init__(f"{what}; pass force=True to overwrite it, or choose another out_dir")
-
-    def for_command_line(self) -> str:
-        return f"{self.what}; pass --force to overwrite it, or choose another --out"
+        super().__init__(f"{what}; pass force=True to overwrite it, or choose another out_dir=...")
 
 
 def refuse_overwrite(paths: dict[str, Path], force: bool) -> None:

@@ -145,7 +145,7 @@ ROLES: dict[str, Role] = {r.name: r for r in (
     Role("export", ExportRole, missing="engine {engine!r} has no export"),
     Role("user_model", UserModelRole, missing="check_model: engine {engine!r} cannot read a user's model"),
     Role("whole_model", WholeModelRole,
-         missing="check_model: --whole-model is not available for engine {engine!r}"),
+         missing="check_model: whole_model=True is not available for engine {engine!r}"),
     Role("bench", BenchRole, missing="engine {engine!r} has no benchmark pair"),
     Role("bench_calib", BenchCalibrationRole, missing="engine {engine!r} has no calibration benchmark"),
 )}

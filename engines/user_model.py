@@ -186,7 +186,7 @@ def read_urdf_resolved(path: Path, roots=None, for_mujoco: bool = True) -> str:
     text, missing = resolve_packages(text, path, roots)
     if missing:
         raise CheckError(f"check_model: {Path(path).name} refers to package:// {', '.join(missing)}, not found; "
-                         f"give --package-root DIR (the directory holding the package {missing[0]!r}, or the package "
+                         f"give package_roots=DIR (the directory holding the package {missing[0]!r}, or the package "
                          f"itself) or set {PACKAGE_PATH_ENV}")
     if for_mujoco:
         text = re.sub(r"\bstrippath\s*=\s*[\"'][^\"']*[\"']", "", text)
@@ -219,7 +219,7 @@ def impact_direction(site: str) -> tuple[str, np.ndarray]:
     except ValueError:
         d = np.zeros(0)
     if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) < 1e-12:
-        raise CheckError(f"check_model: --impact-site {site!r}; give one of {', '.join(IMPACT_SITES)} or a direction "
+        raise CheckError(f"check_model: impact_site={site!r}; give one of {', '.join(IMPACT_SITES)} or a direction "
                          "in the head frame as x,y,z (e.g. 0,0,1 for the crown; +x forehead, +y left, +z crown)")
     d = d / np.linalg.norm(d)
     return f"direction {', '.join(f'{v:.4g}' for v in d)}", d

@@ -94,7 +94,7 @@ def check_writable(out_dir: Path) -> Path:
         probe.close()
     except OSError as e:
         raise OutputNotWritable(f"output directory {str(out_dir)!r} is not writable ({e.strerror}); "
-                                "choose another with --out DIR") from None
+                                "choose another with out_dir=DIR") from None
     return out_dir
 
 

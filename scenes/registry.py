@@ -56,15 +56,22 @@ class ImplausibleHeightError(SceneError):
     """A drop height above MAX_PLAUSIBLE_HEIGHT_M without an explicit override."""
 
 
-def check_height(height_m: float, allow_high: bool = False, option: str = "--height") -> float:
+def _given(option: str, value: str) -> str:
+    """``option`` given ``value``: an API keyword as ``heights_m=2`` (a command words it as its
+    flag, hertz_head_drop/flags.py), a label such as ``protocol heights`` as ``protocol heights 2``."""
+    return f"{option}={value}" if option.isidentifier() else f"{option} {value}"
+
+
+def check_height(height_m: float, allow_high: bool = False, option: str = "height_m") -> float:
     """``height_m`` (m) unchanged, or :class:`ImplausibleHeightError` when it exceeds
     :data:`MAX_PLAUSIBLE_HEIGHT_M` and ``allow_high`` is False (the message names the
     value, the limit and the fix)."""
     h = float(height_m)
     if h > MAX_PLAUSIBLE_HEIGHT_M and not allow_high:
         raise ImplausibleHeightError(
-            f"{option} {h:g} m is above the plausible limit of {MAX_PLAUSIBLE_HEIGHT_M:g} m for an infant "
-            f"head drop (heights are in metres: 30 cm is {option} 0.3); pass --allow-high to run it anyway")
+            f"{_given(option, f'{h:g}')} m is above the plausible limit of {MAX_PLAUSIBLE_HEIGHT_M:g} m for an "
+            f"infant head drop (heights are in metres: 30 cm is {_given(option, '0.3')}); pass allow_high=True to "
+            "run it anyway")
     return h
 
 
@@ -72,15 +79,15 @@ class ImplausibleMassError(SceneError):
     """A command-line head mass above MAX_PLAUSIBLE_HEAD_MASS_KG (a mass in grams, most likely)."""
 
 
-def check_mass(mass_kg: float | None, option: str = "--mass") -> float | None:
+def check_mass(mass_kg: float | None, option: str = "mass_kg") -> float | None:
     """``mass_kg`` unchanged (None stays None), or :class:`ImplausibleMassError` above
     :data:`MAX_PLAUSIBLE_HEAD_MASS_KG` (the message names the value and the fix)."""
     if mass_kg is None or not float(mass_kg) > MAX_PLAUSIBLE_HEAD_MASS_KG:
         return mass_kg
     m = float(mass_kg)
     raise ImplausibleMassError(
-        f"{option} {m:g} kg is above the plausible limit of {MAX_PLAUSIBLE_HEAD_MASS_KG:g} kg for a head "
-        f"(masses are in kg: {m:g} g is {option} {m / 1000:g})")
+        f"{_given(option, f'{m:g}')} kg is above the plausible limit of {MAX_PLAUSIBLE_HEAD_MASS_KG:g} kg for a "
+        f"head (masses are in kg: {m:g} g is {_given(option, f'{m / 1000:g}')})")
 
 
 def strain_note(max_compression_m: float, radius_m: float) -> str | None:

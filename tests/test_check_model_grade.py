@@ -22,6 +22,7 @@ from hertz_head_drop.compare import check_stages  # noqa: E402  (the module Chec
 from hertz_head_drop.engines.base import Trajectory  # noqa: E402
 from hertz_head_drop.engines.hertz import HertzEngine, history_gravity, peaks_gravity  # noqa: E402
 from hertz_head_drop.scenes import G_MPS2  # noqa: E402
+from hertz_head_drop.flags import for_command_line  # noqa: E402
 
 SUBJECT, H, DT = "9mo", 0.3, 1e-4
 MASS = 0.9        # kg: a user's head mass, not the subject's
@@ -154,12 +155,14 @@ def test_a_head_that_turned_more_than_10_deg_is_noted(key):
     turned = fits[0]["max_tilt_deg"]
     assert turned == pytest.approx(12.5, rel=1e-12)
     assert fits[0]["tilt_over_limit"] is True
-    assert notes == [f"whole_model 0.3 m: the head turned {turned:.1f} deg during the graded impact (limit 10 deg): "
+    assert notes[0].endswith("(the pose is the tool's head-leading one: scenarios=... grades a fall of your own)")
+    assert [for_command_line(n) for n in notes] == [f"whole_model 0.3 m: the head turned {turned:.1f} deg during the graded impact (limit 10 deg): "
                      "the contact point moved and the compression (its centre's drop) is partly rotation; the "
                      "impact is not a centred Hertz strike (the pose is the tool's head-leading one: --scenario "
                      "grades a fall of your own)"]   # (issue 23: no --impact-site advice for the tool's own pose)
     iso = _grade(_engine_like(info=info))[2]
-    assert iso[0].endswith("(choose an --impact-site under the centre of mass)")
+    assert iso[0].endswith("(choose an impact_site=... under the centre of mass)")
+    assert for_command_line(iso[0]).endswith("(choose an --impact-site under the centre of mass)")
     ok = _grade(_engine_like(info={"max_tilt_deg": 10.0}))
     assert ok[2] == [] and ok[1][0]["tilt_over_limit"] is False and ok[1][0]["max_tilt_deg"] == 10.0
 
@@ -190,7 +193,8 @@ def test_a_rigid_contact_is_noted_with_v0_over_dt():
     tr = Trajectory(t, x, v, F / MASS, F, MASS, "synthetic", sc.name, True, info={"v0_mps": sc.v0_mps})
     _, _, notes, *_ = _grade(tr)
     pk = MASS * sc.v0_mps / DT / MASS / G_MPS2
-    assert notes == [f"isolated_head 0.3 m: the contact is rigid: the head stopped within 2 step(s) of 0.0001 s, "
+    assert notes[0].endswith("(e.g. apply=... an exported calibration)")
+    assert [for_command_line(n) for n in notes] == [f"isolated_head 0.3 m: the contact is rigid: the head stopped within 2 step(s) of 0.0001 s, "
                      f"so its peak ({pk:.4g} g; v0/dt = {sc.v0_mps / DT / G_MPS2:.4g} g) is set by the timestep, not "
                      "by the head, and is no measure of it; give the head a compliant contact (e.g. --apply an "
                      "exported calibration)"]

@@ -66,3 +66,24 @@ def test_the_size_limits_can_fail():
         p.write_text(body)
         assert dict(sizes.functions(p)) == {"f": 72, "C.g": 2}
         assert len(p.read_text().splitlines()) == 77
+
+
+def test_no_library_message_words_a_flag():
+    """Rule 5: only the command layer words a fix as a ``--flag``; the library names the API
+    keyword (``pass mass_kg=KG``) and a command rewords it (hertz_head_drop/flags.py). A flag
+    after a command name (``re-export with: python calibration/export.py --engine X``) is part
+    of a command line the user is told to run and is not counted (tools/flag_words.py)."""
+    from tools.flag_words import survey
+    assert survey(COMMAND_LAYER) == {}
+
+
+def test_the_survey_counts_a_flagged_fix_and_not_a_command_line(tmp_path, monkeypatch):
+    """tools/flag_words.py can fail: a fix worded as a flag counts; the same flag after a command
+    name counts only once a sentence break separates them."""
+    from tools import flag_words
+    assert flag_words.message_flags("check the mass, or pass --mass KG") == ["--mass"]
+    assert flag_words.message_flags("re-export with: python calibration/export.py --engine mujoco") == []
+    assert flag_words.message_flags("run `hertz-head-drop check-model --body head`") == []
+    assert flag_words.message_flags("a `run-all --quick` run") == []
+    assert flag_words.message_flags("`run_all.py` full (2 workers) / `--quick`") == ["--quick"]
+    assert flag_words.message_flags("see export.py; then pass --force to overwrite") == ["--force"]

@@ -124,7 +124,7 @@ def test_loyd_infant_protocol_uses_the_age_group_corridors(tmp_path):
     bad = linear_head(tmp_path / "nb.xml", m, 0.5 * (lo15 + hi15), 0.15, factor=9.0)
     rec, _ = P.check_protocol(p, bad, "head", None, "mujoco", 1e-4, subject="neonate")
     assert not rec["passed"] and all(not g["rules"][0]["pass"] for g in rec["per_height"])
-    with pytest.raises(P.ProtocolError, match="give --subject"):
+    with pytest.raises(P.ProtocolError, match=r"give subject=\.\.\. \("):
         p.corridor(0.15)
 
 

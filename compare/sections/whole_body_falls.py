@@ -135,7 +135,7 @@ def markdown(res: dict) -> list[str]:
          "ratio within 2 % at the peak and 5 % over the pulse, peak, pulse and compression within 2 %, HIC15 within "
          "5 % (issue 23); `head_contact` is the reference's own law, zero by construction.", ""]
     if res.get("quick"):
-        L += ["(`--quick`: the head-first fall only.)", ""]
+        L += ["(`quick=True`: the head-first fall only.)", ""]
     cols = ["fall", "setup", "m_eff_touchdown_kg", "m_eff_min_kg", "m_eff_max_kg", "force_law_ratio_at_peak",
             "force_law_ratio_min", "force_law_ratio_max", "peak_accel_g", "peak_accel_g_dep_pct",
             "pulse_width_ms_dep_pct", "max_compression_mm_dep_pct", "hic15_dep_pct", "meets_targets"]

@@ -157,7 +157,7 @@ def load(path, body: str, timestep_s: float | None, package_roots=None, floor=No
         from hertz_head_drop.engines.mujoco.model_file import add_default_plane
         add_default_plane(spec, ADDED_FLOOR)
         notes.append(f"the model has no floor plane: one was added ({ADDED_FLOOR!r}, MuJoCo's default contact "
-                     "parameters, z = 0); --floor names the model's own ground")
+                     "parameters, z = 0); floor=... names the model's own ground")
         model = spec.compile()
     find_floor(model, floor)     # a bad floor is refused before anything runs
     if keyframe is not None and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, keyframe) < 0:

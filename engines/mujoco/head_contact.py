@@ -148,9 +148,9 @@ def find_floor(model, floor: str | int | None = None) -> int:
         return named[0]
     if not planes:
         raise HeadContactError("the model has no colliding world plane to fall on; add a floor plane to the model "
-                               "or name the ground geom (floor=NAME, --floor NAME)")
+                               "or name the ground geom (floor=NAME)")
     raise HeadContactError("the model has several world planes (" + ", ".join(geom_label(model, g) for g in planes)
-                           + "); name the one the head strikes (floor=NAME, --floor NAME)")
+                           + "); name the one the head strikes (floor=NAME)")
 
 
 def switch_off_head_floor(model, geoms: Sequence[int], floor: int) -> list[str]:

@@ -41,7 +41,7 @@ def _select_body(path: Path, model, body: str) -> tuple[int, list[int]]:
         if _urdf_link_fused_into_world(path, model, body):
             raise CheckError(f"check_model: link {body!r} of {path.name} was fused into the world by MuJoCo's "
                              "URDF reader (a root link with no floating joint, or fixed to one); name a link "
-                             "below a moving joint, or use --engine pybullet")
+                             "below a moving joint, or use engine=pybullet")
         raise CheckError(f"check_model: no body {body!r} in {path.name}; bodies: "
                          f"{_list(_names(model, mujoco.mjtObj.mjOBJ_BODY, 'body')[1:])}")
     gids = [g for g in range(model.ngeom) if int(model.geom_bodyid[g]) == bid]
@@ -101,8 +101,8 @@ def _geom_mass(spec, mass_rec: dict, geom: str, bname: str, body_mass: float, wa
     if how.startswith("density") and abs(math.log(max(m0, 1e-12) / max(body_mass, 1e-12))) > math.log(MASS_RATIO_WARN) \
             and body_mass > 0 and warn:
         notes.append(f"implausible head mass: geom {geom!r} gets {m0:.4g} kg from {how}, while its body "
-                     f"{bname!r} has {body_mass:.4g} kg (its <inertial>); pass --mass {body_mass:.4g} or "
-                     f"--body {bname}")
+                     f"{bname!r} has {body_mass:.4g} kg (its <inertial>); pass mass_kg={body_mass:.4g} or "
+                     f"body={bname}")
     return m0, inertia, ipos, iquat, f"geom {geom!r} alone ({how})"
 
 
@@ -110,13 +110,13 @@ def _given_mass(spec, records: list[dict], mass_kg: float, own: tuple, notes: li
     """``--mass``: the head's inertia scaled to it (a massless head: its shape's at uniform density)."""
     m0, inertia, ipos, iquat, _ = own
     if not (mass_kg > 0 and math.isfinite(mass_kg)):
-        raise CheckError(f"check_model: --mass {mass_kg!r} must be a finite number > 0 (kg)")
+        raise CheckError(f"check_model: mass_kg={mass_kg!r} must be a finite number > 0 (kg)")
     if m0 > 1e-12:
         inertia = inertia * (mass_kg / m0)
     else:   # no mass of its own: the shape's inertia at uniform density, scaled to --mass
         m_geo, inertia, ipos, iquat = _geom_own_inertia(spec, records[0], shapes=records)[:4]
         inertia = inertia * mass_kg / m_geo
-    notes.append(f"mass {mass_kg:g} kg from --mass (model gives {m0:.6g} kg); inertia scaled to it")
+    notes.append(f"mass {mass_kg:g} kg from mass_kg=... (model gives {m0:.6g} kg); inertia scaled to it")
     return float(mass_kg), inertia, ipos, iquat, "--mass"
 
 
@@ -141,7 +141,7 @@ def isolate_mujoco(path, body: str | None = None, geom: str | None = None, mass_
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     if (body is None) == (geom is None):
-        raise CheckError("check_model: give exactly one of --body NAME or --geom NAME")
+        raise CheckError("check_model: give exactly one of body=NAME or geom=NAME")
     selector, name = ("body", body) if body is not None else ("geom", geom)
     bid, coll = _select_body(path, model, body) if body is not None else _select_geom(path, model, geom)
     mass_rec = _mj_geom_record(model, coll[0])
@@ -159,7 +159,7 @@ def isolate_mujoco(path, body: str | None = None, geom: str | None = None, mass_
     m0, inertia, ipos, iquat, src = own if mass_kg is None else _given_mass(spec, records, mass_kg, own, notes)
     if not m0 > 1e-9:
         raise CheckError(f"check_model: the {selector} {name!r} has no mass of its own in {path.name} (mass 0, as "
-                         f"collision geoms often are); give --mass KG (its body {bname!r} has {body_mass:.4g} kg)")
+                         f"collision geoms often are); give mass_kg=KG (its body {bname!r} has {body_mass:.4g} kg)")
     return IsolatedHead("mujoco", path, selector, name, float(m0), src, np.asarray(inertia, float), np.asarray(ipos, float),
                         np.asarray(iquat, float), shapes, drop_rot, _head_contact(records), _mj_options(model), records,
                         notes, body_name=bname, body_mass_kg=body_mass)

@@ -56,7 +56,7 @@ def _dialect_hint(path: Path, err) -> str:
     msg = str(err)
     if "not found" in msg and ("material" in msg or "class" in msg or "mesh" in msg):
         return ("; this looks like PyBullet-dialect MJCF (PyBullet's loadMJCF ignores undefined references, "
-                "MuJoCo does not): define the missing asset, or convert the model to URDF and use --engine pybullet")
+                "MuJoCo does not): define the missing asset, or convert the model to URDF and use engine=pybullet")
     return ""
 
 

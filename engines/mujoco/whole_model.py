@@ -64,12 +64,12 @@ def _free_root(spec, model, head: IsolatedHead, root: int, notes: list[str]) -> 
     jtypes = [int(model.jnt_type[j]) for j in range(model.njnt) if int(model.jnt_bodyid[j]) == root]
     if jtypes and jtypes != [int(mujoco.mjtJoint.mjJNT_FREE)] and head.model_path.suffix.lower() == ".urdf":
         fused = _urdf_root_link(head.model_path)
-        raise CheckError(f"check_model: --whole-model: MuJoCo's URDF reader fused the URDF root link {fused!r} into the "
+        raise CheckError(f"check_model: whole_model=True: MuJoCo's URDF reader fused the URDF root link {fused!r} into the "
                          f"world (a URDF root has no floating joint), so body {root_name!r} hangs from the world by its "
                          f"joint and the model cannot fall as a whole; join {fused!r} to a dummy root link by a joint of "
                          "type floating, or convert the model to MJCF with a <freejoint/> in its root body")
     if jtypes and jtypes != [int(mujoco.mjtJoint.mjJNT_FREE)]:
-        raise CheckError(f"check_model: --whole-model: the root body {root_name!r} has its own non-free joints "
+        raise CheckError(f"check_model: whole_model=True: the root body {root_name!r} has its own non-free joints "
                          f"({len(jtypes)}); it needs a free joint or none (one is then added)")
     if not jtypes:
         sroot.add_freejoint(name="check_whole_model_free")
@@ -186,12 +186,12 @@ def prepare_whole_model(head: IsolatedHead, timestep_s: float, gravity_mps2: flo
     for the exact force-law reference (:class:`engines.mujoco.hertz_contact.HertzForce`)."""
     mujoco = _mj()
     if head.engine != "mujoco":
-        raise CheckError("check_model: --whole-model is MuJoCo only; use --engine mujoco with an MJCF model")
+        raise CheckError("check_model: whole_model=True is MuJoCo only; use engine=mujoco with an MJCF model")
     spec, model = load_mujoco_spec(head.model_path)
     notes: list[str] = []
     bid = int(model.geom_bodyid[int(head.records[0]["id"])])
     if bid == 0:
-        raise CheckError("check_model: --whole-model: the head geoms belong to the world body; nothing can fall")
+        raise CheckError("check_model: whole_model=True: the head geoms belong to the world body; nothing can fall")
     root = bid
     while int(model.body_parentid[root]) != 0:
         root = int(model.body_parentid[root])
@@ -204,7 +204,7 @@ def prepare_whole_model(head: IsolatedHead, timestep_s: float, gravity_mps2: flo
     try:
         m = spec.compile()
     except Exception as e:
-        raise CheckError(f"check_model: --whole-model: the freed model does not compile: {_one_line(e)}") from None
+        raise CheckError(f"check_model: whole_model=True: the freed model does not compile: {_one_line(e)}") from None
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     jfree = next(j for j in range(m.njnt) if int(m.jnt_bodyid[j]) == root)

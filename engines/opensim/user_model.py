@@ -34,8 +34,8 @@ def _load(path: Path):
     if not path.is_file():
         raise CheckError(f"check_model: no such model file {str(path)!r}; give the path to an OpenSim (.osim) model")
     if path.suffix.lower() != ".osim":
-        raise CheckError(f"check_model: --engine opensim reads .osim models, not {path.name}; use --engine mujoco "
-                         "for MJCF or --engine pybullet for URDF")
+        raise CheckError(f"check_model: engine=opensim reads .osim models, not {path.name}; use engine=mujoco "
+                         "for MJCF or engine=pybullet for URDF")
     try:
         model = osim.Model(str(path))
         model.finalizeConnections()
@@ -74,7 +74,7 @@ def isolate_opensim(path, body: str | None = None, geom: str | None = None, mass
     path = Path(path)
     model = _load(path)
     if body is None:
-        raise CheckError("check_model: --engine opensim takes --body NAME (the head body), optionally --geom SPHERE")
+        raise CheckError("check_model: engine=opensim takes body=NAME (the head body), optionally geom=SPHERE")
     bodies = [model.getBodySet().get(i).getName() for i in range(model.getBodySet().getSize())]
     if body not in bodies:
         raise CheckError(f"check_model: no body {body!r} in {path.name}; bodies: {_list(bodies)}")
@@ -87,7 +87,7 @@ def isolate_opensim(path, body: str | None = None, geom: str | None = None, mass
     if not spheres:
         kinds = ", ".join(sorted({g.getConcreteClassName() for g in geoms})) or "none"
         raise CheckError(f"check_model: body {body!r} in {path.name} has no ContactSphere (contact geometry: {kinds}); "
-                         "the Hunt-Crossley check needs a sphere (--geom NAME picks one)")
+                         "the Hunt-Crossley check needs a sphere (geom=NAME picks one)")
     sphere = osim.ContactSphere.safeDownCast(spheres[0])
     forces = _forces_with(model, path, sphere.getName())
     if not forces:
@@ -97,10 +97,10 @@ def isolate_opensim(path, body: str | None = None, geom: str | None = None, mass
     m0, src = b.getMass(), "body mass in the model"
     if mass_kg is not None:
         if not (mass_kg > 0 and math.isfinite(mass_kg)):
-            raise CheckError(f"check_model: --mass {mass_kg!r} must be a finite number > 0 (kg)")
+            raise CheckError(f"check_model: mass_kg={mass_kg!r} must be a finite number > 0 (kg)")
         m0, src = float(mass_kg), "--mass"
     elif not (m0 > 0):
-        raise CheckError(f"check_model: body {body!r} has no mass in {path.name}; give --mass KG")
+        raise CheckError(f"check_model: body {body!r} has no mass in {path.name}; give mass_kg=KG")
     inertia = b.getInertia().getMoments()
     hc = forces[0]
     R = sphere.getRadius()
@@ -113,7 +113,7 @@ def isolate_opensim(path, body: str | None = None, geom: str | None = None, mass
              "mass; an offset of the sphere from the mass centre is not modelled (no rotation)."]
     if len(spheres) > 1:
         notes.append(f"body {body!r} has {len(spheres)} contact spheres; only {sphere.getName()!r} is checked "
-                     "(--geom NAME picks another)")
+                     "(geom=NAME picks another)")
     return IsolatedHead("opensim", path, "body", body, float(m0), src, np.array([inertia.get(i) for i in range(3)]),
                         np.zeros(3), np.array([1.0, 0, 0, 0]), [shape], np.eye(3), contact,
                         {}, [{"name": sphere.getName(), "force": hc.getName()}], notes)

@@ -53,7 +53,7 @@ def _pb_load(cl: _Client, path: Path, package_roots=None) -> list[int]:
     p = cl.p
     suffix = path.suffix.lower()
     if suffix != ".urdf":
-        raise CheckError(f"check_model: --engine pybullet reads URDF here, not {path.name}; use --engine mujoco "
+        raise CheckError(f"check_model: engine=pybullet reads URDF here, not {path.name}; use engine=mujoco "
                          "for MJCF (PyBullet's getCollisionShapeData crashes on compound MJCF bodies)")
     load = path
     with tempfile.TemporaryDirectory() as tmp:
@@ -80,7 +80,7 @@ def _shapes(shapes_raw, body: str) -> tuple[list[Shape], list[dict]]:
         if gtype not in _PB_KIND or gtype == 5:
             raise CheckError(f"check_model: link {body!r} has a collision shape of PyBullet type {gtype} "
                              f"({'mesh' if gtype == 5 else 'unsupported'}); PyBullet heads must be sphere, box, "
-                             "capsule or cylinder here (use --engine mujoco for meshes)")
+                             "capsule or cylinder here (use engine=mujoco for meshes)")
         kind = _PB_KIND[gtype]
         rot = quat_to_mat([lorn[3], lorn[0], lorn[1], lorn[2]])
         kw: dict[str, Any] = {}
@@ -99,7 +99,7 @@ def isolate_pybullet(path, body: str | None = None, geom: str | None = None, mas
     from hertz_head_drop.engines.user_model import check_model_file
     path = check_model_file(path, "PyBullet")
     if geom is not None or body is None:
-        raise CheckError("check_model: --engine pybullet takes --body LINK (the head link); --geom is MuJoCo only")
+        raise CheckError("check_model: engine=pybullet takes body=LINK (the head link); geom=... is MuJoCo only")
     with _Client() as cl:
         p, cid = cl.p, cl.cid
         (b,) = _pb_load(cl, path, package_roots)
@@ -125,12 +125,12 @@ def isolate_pybullet(path, body: str | None = None, geom: str | None = None, mas
     src = f"getDynamicsInfo mass of link {body!r} (URDF <inertial>)"
     if mass_kg is not None:
         if not (mass_kg > 0 and math.isfinite(mass_kg)):
-            raise CheckError(f"check_model: --mass {mass_kg!r} must be a finite number > 0 (kg)")
+            raise CheckError(f"check_model: mass_kg={mass_kg!r} must be a finite number > 0 (kg)")
         inertia = inertia * (mass_kg / m0) if m0 > 0 else inertia
-        notes.append(f"mass {mass_kg:g} kg from --mass (model gives {m0:.6g} kg)")
+        notes.append(f"mass {mass_kg:g} kg from mass_kg=... (model gives {m0:.6g} kg)")
         m0, src = float(mass_kg), "--mass"
     if not m0 > 1e-9:
-        raise CheckError(f"check_model: link {body!r} has no mass of its own in {path.name}; give --mass KG")
+        raise CheckError(f"check_model: link {body!r} has no mass of its own in {path.name}; give mass_kg=KG")
     contact = {"contactStiffness": float(dyn[9]), "contactDamping": float(dyn[8]), "lateralFriction": float(dyn[1]),
                "restitution": float(dyn[5])}
     if contact["contactStiffness"] < 0:
