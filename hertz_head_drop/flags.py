@@ -39,6 +39,7 @@ OPTIONS: dict[str, str] = {
     "isolated_only": "--isolated-only",
     "quick": "--quick",
     "dask": "--dask",
+    "surface": "--surface",
 }
 
 _NAMES = "|".join(sorted(map(re.escape, OPTIONS), key=len, reverse=True))

@@ -64,3 +64,12 @@ def test_a_height_in_centimetres(tmp_path, capsys):
                                "--out", str(tmp_path / "b")])
     assert "--heights 30 m is above" in line and line.endswith("(heights are in metres: 30 cm is --heights 0.3); "
                                                                "pass --allow-high to run it anyway")
+
+
+def test_a_protocol_sets_the_surface(tmp_path, capsys):
+    with pytest.raises(CheckError) as e:
+        hhd.check_model("m.xml", body="head", protocol="hybrid3_50m", surface="concrete", out=tmp_path / "a")
+    assert str(e.value).endswith("sets the drop heights and surface; drop surface=concrete")
+    line = _cli_error(capsys, ["check-model", "m.xml", "--body", "head", "--protocol", "hybrid3_50m", "--surface",
+                               "concrete", "--out", str(tmp_path / "b")])
+    assert line == "check_model: --protocol hybrid3_50m sets the drop heights and surface; drop --surface concrete"
