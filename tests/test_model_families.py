@@ -106,7 +106,7 @@ def test_density_mass_far_from_the_bodys_inertial_is_warned(tmp_path):
     rec = cm.check(path, "9mo", geom="helmet", out=tmp_path / "o", heights_m=(0.3,))
     # a 0.1 m sphere at the default density 1000: 4.19 kg against the body's 1.5 kg inertial
     assert rec["head_mass_kg"] == pytest.approx(4 / 3 * math.pi * 0.1 ** 3 * 1000, rel=1e-9)
-    assert any("implausible head mass" in n and "--mass 1.5" in n for n in rec["notes"])
+    assert any("implausible head mass" in n and "mass_kg=1.5" in n for n in rec["notes"])
 
 
 def test_head_mass_far_from_the_age_group_is_warned(tmp_path):
@@ -216,7 +216,7 @@ def test_file_kinds_get_one_line_errors(tmp_path, capsys):
 def test_no_rebound_note_names_a_followable_option(tmp_path):
     rec = cm.check(FIX / "unnamed_geoms.xml", "9mo", geom="geom2", out=tmp_path / "o", heights_m=(0.3,))
     note = next(n for n in rec["notes"] if "did not rebound" in n)
-    assert "--duration" in note and "EngineSettings" not in note
+    assert "duration_s=" in note and "EngineSettings" not in note
 
 
 # --- 8. rigid contacts ---------------------------------------------------------------------------

@@ -30,7 +30,7 @@ def test_heights_inside_at_the_edges_and_outside_word_for_word():
     assert pf.extrapolation_notes(_doc(), _scene(0.15 * (1 - 5e-10))) == []
     assert pf.extrapolation_notes(_doc(), _scene(1.0)) == [
         "height 1 m lies outside the file's tuned heights (0.15-0.6 m); its achieved errors do not cover it: "
-        "re-export with --heights including it"]
+        "re-export with heights_m=... including it"]
     assert len(pf.extrapolation_notes(_doc(), _scene(0.6 * (1 + 3e-9)))) == 1
     assert len(pf.extrapolation_notes(_doc(), _scene(0.15 * (1 - 3e-9)))) == 1
 
@@ -40,7 +40,7 @@ def test_a_one_height_file_covers_that_height_only():
     assert pf.extrapolation_notes(one, _scene(0.3 * (1 + 5e-10))) == []
     assert pf.extrapolation_notes(one, _scene(0.31)) == [
         "height 0.31 m lies outside the file's tuned heights (0.3 m only); its achieved errors do not cover it: "
-        "re-export with --heights including it"]
+        "re-export with heights_m=... including it"]
     assert pf.extrapolation_notes(_doc(heights_m=[]), _scene(1.7)) == []
 
 
@@ -49,7 +49,7 @@ def test_timestep_mass_and_surface_notes_word_for_word_and_their_tolerances():
     assert pf.extrapolation_notes(_doc(timestep_s=1e-4 * (1 + 5e-10)), s) == []
     assert pf.extrapolation_notes(_doc(timestep_s=2e-4), s) == [
         "timestep 0.0001 s differs from the file's tuned timestep 0.0002 s; the contact law holds only there: "
-        "use --timestep 0.0002 or re-export at 0.0001"]
+        "use timestep_s=0.0002 or re-export at 0.0001"]
     assert pf.extrapolation_notes(_doc(mass_kg=s.mass_kg * (1 + 5e-7)), s) == []
     assert pf.extrapolation_notes(_doc(mass_kg=2.0), s) == [
         f"head mass {s.mass_kg:g} kg differs from the file's 2 kg (the engine's mass rule is applied, but the fit "

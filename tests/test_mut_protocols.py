@@ -165,8 +165,8 @@ def test_protocol_names_are_normalised_and_an_unknown_one_is_refused():
     assert CP.get(" Hybrid2-50M ").name == "hybrid2_50m"
     with pytest.raises(CP.ProtocolError) as e:
         CP.get("nope")
-    assert str(e.value) == ("unknown --protocol 'nope'; valid: hybrid3_50m, hybrid2_50m, q3s_frontal, q3s_lateral, "
-                            "loyd_infant (or --protocol list)")
+    assert str(e.value) == ("unknown protocol='nope'; valid: hybrid3_50m, hybrid2_50m, q3s_frontal, q3s_lateral, "
+                            "loyd_infant (or protocol=list)")
 
 
 def test_the_table_is_read_as_the_cfr_states_it():
@@ -185,8 +185,8 @@ def test_the_table_is_read_as_the_cfr_states_it():
 def test_an_age_group_corridor_needs_a_subject():
     with pytest.raises(CP.ProtocolError) as e:
         CP.get("loyd_infant").corridor(0.3)
-    assert str(e.value) == ("--protocol loyd_infant: the corridor is an age group's (test mean +- 1 SD); "
-                            "give --subject (neonate, 5mo, 9mo, 11mo)")
+    assert str(e.value) == ("protocol=loyd_infant: the corridor is an age group's (test mean +- 1 SD); "
+                            "give subject=... (neonate, 5mo, 9mo, 11mo)")
 
 
 @pytest.mark.parametrize("level_g", [50.0, 100.0, 150.0, 400.0])
@@ -230,7 +230,7 @@ def test_corridor_middle_k_is_the_geometric_mean_of_each_heights_middle():
     assert k == pytest.approx(math.sqrt(mids[0] * mids[1]), rel=1e-9)
     with pytest.raises(CP.ProtocolError) as e:
         CP.corridor_middle_k(p, -1.0, "neonate")
-    assert str(e.value) == "--mass -1.0: give the head's mass in kg (> 0), e.g. --mass 4.54"
+    assert str(e.value) == "mass_kg=-1.0: give the head's mass in kg (> 0), e.g. mass_kg=4.54"
 
 
 # -- compare/protocols.py: the duration rule's edges, the verdict word, the Hertz reference -----

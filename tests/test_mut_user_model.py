@@ -13,7 +13,7 @@ from scipy.spatial.transform import Rotation
 from hertz_head_drop.engines.head_geometry import Shape
 from hertz_head_drop.engines.user_model import CheckError, IsolatedHead, impact_direction, rotation_onto, turn_to_site
 
-MSG = ("check_model: --impact-site {!r}; give one of crown, forehead, occiput, left, right, underside or a direction "
+MSG = ("check_model: impact_site={!r}; give one of crown, forehead, occiput, left, right, underside or a direction "
        "in the head frame as x,y,z (e.g. 0,0,1 for the crown; +x forehead, +y left, +z crown)")
 
 

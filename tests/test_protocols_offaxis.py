@@ -87,7 +87,7 @@ def test_not_graded_without_a_site_or_without_a_recorded_turn():
     head, _ = _head([1.0, 0.3, 0.0])
     tr = _drop()
     off, _, note = P.offaxis_channel(p, SimpleNamespace(site={}, drop_rot=np.eye(3)), tr)
-    assert off is None and note == P.OFFAXIS_NO_SITE and "--impact-site" in note
+    assert off is None and note == P.OFFAXIS_NO_SITE and "impact_site=..." in note
     bare = Trajectory(t_s=tr.t_s, x_m=tr.x_m, v_mps=tr.v_mps, a_mps2=tr.a_mps2, force_N=tr.force_N, mass_kg=4.54,
                       engine="opensim", scene="x", contact_gravity=True, info={"max_tilt_deg": 0.0})
     off, _, note = P.offaxis_channel(p, head, bare)

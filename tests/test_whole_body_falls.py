@@ -57,7 +57,7 @@ def test_verdict_words_are_earned_by_the_rows_numbers(quick):
 
 def test_markdown_says_the_age_mismatch_and_glance_has_one_line_per_setup(quick):
     md = "\n".join(wbf.markdown(quick))
-    assert "MIMo is 18 months; the paper's oldest law is 11 months" in md and "--quick" in md
+    assert "MIMo is 18 months; the paper's oldest law is 11 months" in md and "`quick=True`" in md
     lines = [x for x in wbf.glance(quick) if x.startswith("- `")]
     assert [x.split("`")[1] for x in lines] == list(wbf.SETUPS[:-1])
     assert all(not math.isnan(float(x.split("peak ")[1].split(" %")[0])) for x in lines)
