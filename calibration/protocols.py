@@ -74,13 +74,12 @@ class Protocol:
 def infant_corridor(subject: str, height_m: float) -> tuple[float, float, str]:
     """The all-direction infant test mean +- 1 SD of the peak acceleration (data/infant_drop_tests.csv)."""
     want = registry.canonical_subject(subject)
-    with open(registry.data_file("infant_drop_tests.csv"), newline="") as f:
-        for r in csv.DictReader(f):
-            if (r["kind"] == "test" and r["direction"] == "all" and r["quantity"] == "peak_accel_g"
-                    and math.isclose(float(r["height_m"]), height_m) and r["sd"]
-                    and registry.canonical_subject(r["subject"]) == want):
-                m, sd = float(r["mean"]), float(r["sd"])
-                return m - sd, m + sd, f"{r['table']}: {want} test {m:g} +- {sd:g} g"
+    d = registry.table("infant_drop_tests")        # the table's one reader (the report reads it there too)
+    for r in d[(d.kind == "test") & (d.direction == "all") & (d.quantity == "peak_accel_g")].itertuples():
+        if math.isclose(float(r.height_m), height_m) and not math.isnan(r.sd) \
+                and registry.canonical_subject(r.subject) == want:
+            m, sd = float(r.mean), float(r.sd)
+            return m - sd, m + sd, f"{r.table}: {want} test {m:g} +- {sd:g} g"
     raise ProtocolError(f"no infant corridor for subject {subject!r} at {height_m:g} m (the paper prints no SD "
                         "there); use subject=neonate, or a protocol with a stated corridor")
 

@@ -19,8 +19,8 @@ QUANTITIES = ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "peak_forc
 
 
 def load(name: str) -> pd.DataFrame:
-    """The one reader of the paper's tables: ``data/<name>.csv`` (``registry.data_file``)."""
-    return pd.read_csv(registry.data_file(f"{name}.csv"))
+    """The paper's table ``data/<name>.csv``, read by its one reader (``registry.table``)."""
+    return registry.table(name)
 
 
 def infant_tests() -> pd.DataFrame:

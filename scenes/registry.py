@@ -101,6 +101,15 @@ def strain_note(max_compression_m: float, radius_m: float) -> str | None:
 
 
 @lru_cache(maxsize=None)
+def table(name: str):
+    """The one reader of the paper's data tables as frames: ``data/<name>.csv`` as a pandas
+    DataFrame (pandas parses each number as Python's ``float`` does: checked for every value of
+    ``infant_drop_tests.csv``). Used by the report (``compare.reproduce.load``) and the protocols'
+    infant corridors, so that each table has one reader."""
+    import pandas as pd
+    return pd.read_csv(data_file(f"{name}.csv"))
+
+
 def _subject_rows() -> dict[str, dict[str, str]]:
     with open(data_file("subjects.csv"), newline="") as f:
         return {r["name"]: r for r in csv.DictReader(f)}
