@@ -91,7 +91,7 @@ class _Dask(_Windowed):
 
 def stream_sweep(n: int, engine: str = "hertz", seed: int = 0, workers: int = 1, nthread: int = 1,
                  out: Path | None = None, dask: str | None | bool = False, chunk: int = CHUNK,
-                 keep: bool = False) -> dict:
+                 keep: bool = False) -> "SweepResult":
     """Run a sweep of ``n`` drops chunk by chunk; write the CSV (atomically) when ``out``.
 
     Returns counts, wall time, the peak resident memory of this process and of its
@@ -139,9 +139,42 @@ def stream_sweep(n: int, engine: str = "hertz", seed: int = 0, workers: int = 1,
     summary = pd.DataFrame({"mean": s.xs("sum", level=1).sum() / s.xs("count", level=1).sum(),
                             "min": s.xs("min", level=1).min(), "max": s.xs("max", level=1).max()})
     n_failed = n_rows - int(s.xs("count", level=1)["peak_accel_g"].sum())
-    return {"n_drops": n, "rows": n_rows, "failed": n_failed, "engine": engine, "wall_s": wall,
-            "peak_rss_mib": peak_rss_mib(), "summary": summary,
-            "frame": pd.concat(kept, ignore_index=True) if keep else None}
+    return SweepResult({"n_drops": n, "rows": n_rows, "failed": n_failed, "engine": engine, "wall_s": wall,
+                        "peak_rss_mib": peak_rss_mib(), "summary": summary,
+                        "frame": pd.concat(kept, ignore_index=True) if keep else None})
+
+
+class SweepResult(dict):
+    """What a sweep returns (rule 4 of docs/architecture.md): the counts, wall time (s), peak
+    memory (MiB), the summary frame (and the rows when ``keep``), with the result object's names
+    of the API's other jobs; still the dict the command reads."""
+
+    @property
+    def success(self) -> bool:
+        """Every drop gave a row of numbers (no NaN row)."""
+        return self["failed"] == 0 and self["rows"] == self["n_drops"]
+
+    @property
+    def status(self) -> str:
+        return "complete" if self.success else "some drops failed"
+
+    @property
+    def message(self) -> str:
+        return f"{self['rows']} drops with {self['engine']}" + (f", {self['failed']} failed (NaN rows)"
+                                                               if self["failed"] else "")
+
+    @property
+    def params(self) -> dict:
+        return {"n_drops": self["n_drops"], "engine": self["engine"]}
+
+    @property
+    def achieved(self) -> dict:
+        return {"rows": self["rows"], "failed": self["failed"], "summary": self["summary"]}
+
+    def to_dict(self) -> dict:
+        """JSON-ready: the summary frame as {metric: {mean, min, max}}, without the rows."""
+        d = {k: v for k, v in self.items() if k not in ("summary", "frame")}
+        return {**d, "summary": self["summary"].to_dict(orient="index")}
 
 
 def peak_rss_mib() -> dict:
