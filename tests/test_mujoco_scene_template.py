@@ -6,13 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.helpers import require
+from tests.helpers import assert_same_drop, require
 
 require("mujoco")
 
 import mujoco  # noqa: E402
 
-from hertz_head_drop.engines.metrics import metrics  # noqa: E402
 from hertz_head_drop.engines.mujoco.drop import MujocoEngine, build_spec, default_params  # noqa: E402
 from hertz_head_drop.engines.mujoco.export import scene_xml, simulate_mjcf  # noqa: E402
 from hertz_head_drop.engines.mujoco.fit import MujocoCalibration  # noqa: E402
@@ -49,13 +48,7 @@ def test_exported_scene_reproduces_the_simulated_drop(tmp_path, settings):
     for h in HEIGHTS:
         got = simulate_mjcf(path, cal, h)
         want = eng.simulate(scene_for(cal, h))
-        assert len(got.t_s) == len(want.t_s) > 100
-        for k in ("t_s", "x_m", "v_mps", "a_mps2", "force_N"):
-            w = getattr(want, k)
-            np.testing.assert_allclose(getattr(got, k), w, rtol=0, atol=1e-12 * np.ptp(w), err_msg=f"{h} m {k}")
-        a, b = metrics(got), metrics(want)
-        for q in ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "peak_force_N"):
-            assert a[q] == pytest.approx(b[q], rel=1e-9), (h, q)
+        assert_same_drop(got, want, f"{h} m")
         assert got.force_N.max() > 0 and got.x_m.max() > 0
 
 

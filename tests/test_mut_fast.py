@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy import optimize
-from scipy.integrate import solve_ivp
+
+from tests.helpers import hertz_pulse_ode
 
 from hertz_head_drop.engines.hertz.fast import hertz_metrics
 
@@ -15,23 +15,9 @@ G0 = 9.81   # the g unit of the metrics
 
 
 def _pulse(m, k, v0, g, n=2):
-    """The ODE's contact pulse: peak time, 10 %/90 % rise times and a(t) (g) on n samples over the pulse."""
-    d = optimize.brentq(lambda d: 0.4 * k / m * d ** 2.5 - g * d - 0.5 * v0 ** 2, 1e-15, 1.0, xtol=1e-16, rtol=1e-15)
-    A = k / m * d ** 1.5
-    f = lambda t, y: [y[1], g - k / m * max(y[0], 0.0) ** 1.5]  # noqa: E731
-    evs = []
-    for frac in (0.1, 0.9):
-        e = (lambda fr: (lambda t, y: k / m * max(y[0], 0.0) ** 1.5 - fr * A))(frac)
-        e.direction = 1
-        evs.append(e)
-    top = lambda t, y: y[1]  # noqa: E731
-    top.terminal, top.direction = True, -1
-    s = solve_ivp(f, (0, 1), [0.0, v0], events=evs + [top], rtol=1e-12, atol=1e-15, method="DOP853",
-                  dense_output=True)
-    t10, t90, tpk = s.t_events[0][0], s.t_events[1][0], s.t_events[2][0]
-    t = np.linspace(0.0, 2 * tpk, n)           # the pulse is symmetric about its peak
-    x = np.concatenate([s.sol(t[t <= tpk])[0], s.sol(2 * tpk - t[t > tpk])[0]])
-    return {"A": A, "d": d, "tpk": tpk, "t10": t10, "t90": t90, "t": t, "a_g": k / m * np.clip(x, 0, None) ** 1.5 / G0}
+    """The ODE's contact pulse (tests/helpers.hertz_pulse_ode): peak time, 10 %/90 % rise times and
+    a(t) (g) on n samples over the pulse."""
+    return hertz_pulse_ode(m, k, v0, g, n)
 
 
 def _hic_brute(t, a_g, window_s):

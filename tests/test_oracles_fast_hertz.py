@@ -10,7 +10,8 @@ import math
 import numpy as np
 import pytest
 from scipy import optimize, special
-from scipy.integrate import solve_ivp
+
+from tests.helpers import hertz_pulse_ode
 
 from hertz_head_drop.engines.hertz.fast import hertz_metrics
 
@@ -31,18 +32,8 @@ def _closed_form(m, k, v0):
 
 
 def _ode(m, k, v0, g):
-    d = optimize.brentq(lambda d: 0.4 * k / m * d ** 2.5 - g * d - 0.5 * v0 ** 2, 1e-15, 10.0, xtol=1e-16, rtol=1e-15)
-    A = k / m * d ** 1.5
-    f = lambda t, y: [y[1], g - k / m * max(y[0], 0.0) ** 1.5]  # noqa: E731
-    evs = []
-    for frac in (0.1, 0.9):
-        e = (lambda fr: (lambda t, y: k / m * max(y[0], 0.0) ** 1.5 - fr * A))(frac)
-        e.direction = 1
-        evs.append(e)
-    top = lambda t, y: y[1]  # noqa: E731
-    top.terminal, top.direction = True, -1
-    s = solve_ivp(f, (0, 1), [0.0, v0], events=evs + [top], rtol=1e-12, atol=1e-15, method="DOP853")
-    t10, t90, tpk = s.t_events[0][0], s.t_events[1][0], s.t_events[2][0]
+    o = hertz_pulse_ode(m, k, v0, g)                  # tests/helpers: energy-balance root and ODE events
+    A, d, tpk, t10, t90 = o["A"], o["d"], o["tpk"], o["t10"], o["t90"]
     return {"peak_accel_g": A / G, "max_compression_mm": d * 1e3, "time_to_peak_ms": tpk * 1e3,
             "pulse_width_ms": 2e3 * tpk, "peak_force_N": k * d ** 1.5,
             "loading_jerk_g_per_ms": 0.8 * A / G / ((t90 - t10) * 1e3)}

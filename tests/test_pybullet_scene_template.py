@@ -8,11 +8,10 @@ import json
 import numpy as np
 import pytest
 
-from tests.helpers import require
+from tests.helpers import assert_same_drop, require
 
 require("pybullet")
 
-from hertz_head_drop.engines.metrics import metrics  # noqa: E402
 from hertz_head_drop.engines.pybullet.drop import PybulletEngine  # noqa: E402
 from hertz_head_drop.engines.pybullet.export import export  # noqa: E402
 from hertz_head_drop.engines.pybullet.head_urdf import urdf_text  # noqa: E402
@@ -45,13 +44,7 @@ def test_exported_urdf_reproduces_the_simulated_drop(exported):
         for h in HEIGHTS:
             sc = registry.drop("9mo", "aluminium", h)
             want, got = eng.simulate(sc), from_file.simulate(sc)
-            assert len(got.t_s) == len(want.t_s) > 100
-            for k in ("t_s", "x_m", "v_mps", "a_mps2", "force_N"):
-                w = getattr(want, k)
-                np.testing.assert_allclose(getattr(got, k), w, rtol=0, atol=1e-12 * np.ptp(w), err_msg=f"{h} m {k}")
-            a, b = metrics(got), metrics(want)
-            for q in ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "peak_force_N"):
-                assert a[q] == pytest.approx(b[q], rel=1e-9), (h, q)
+            assert_same_drop(got, want, f"{h} m")
             assert got.info["contactStiffness"] == want.info["contactStiffness"] == meta["engine_parameters"]["contactStiffness"]
     finally:
         eng.close()
