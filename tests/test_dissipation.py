@@ -80,13 +80,29 @@ def test_energy_balance(aprica, e):
 
 
 def test_contact_ends_at_x0_for_hunt_crossley(aprica):
-    """The force-zero line xdot = -1/alpha is invariant without gravity and repelling with it
-    (there x'' = g >= 0), so from xdot(0) = v0 > 0 it is never crossed: the Hunt–Crossley head
-    leaves at x = 0 with no residual compression, down to e = 0.05."""
+    """The force factor u = 1 + alpha xdot obeys u' = alpha g - (alpha k / m) x^1.5 u, so it never
+    crosses 0 (the module has no force-zero end event): without gravity u(t) = u(0) exp(-(alpha k / m)
+    int x^1.5 dt) exactly, checked on the solution by the test's own quadrature of x^1.5 up to and
+    at separation, at damping up to alpha v0 = 30 (e ~ 0.02); with gravity u stays > 0 and the
+    head leaves at x = 0 with |xdot| < 1 / alpha."""
+    from scipy import integrate
     _, m, k, v0 = aprica
+    for av0 in (0.5, 3.0, 30.0):
+        alpha = av0 / v0
+        s = D.solve(m, k, v0, alpha, 0.0)
+        t = np.linspace(0.0, s.t_sep_s, 4001)
+        x, v = s.state(t)
+        x15 = np.clip(x, 0.0, None) ** 1.5
+        integral = integrate.cumulative_trapezoid(x15, t, initial=0.0)
+        u_pred = (1.0 + alpha * v0) * np.exp(-alpha * k / m * integral)
+        assert np.max(np.abs(1.0 + alpha * v - u_pred)) < 1e-5 * (1.0 + alpha * v0)
+        assert s.ends_by == "x=0" and s.x_sep_m == 0.0 and 1.0 + alpha * s.v_sep_mps > 0.0
     for e in (0.05, 0.3, 0.75):
-        s = D.solve(m, k, v0, D.alpha_for(m, k, v0, e, "exact", G), G)
-        assert s.ends_by == "x=0" and s.x_sep_m == 0.0
+        alpha = D.alpha_for(m, k, v0, e, "exact", G)
+        s = D.solve(m, k, v0, alpha, G)
+        x, v = s.state(np.linspace(0.0, s.t_sep_s, 2001))
+        assert np.min(1.0 + alpha * v) > 0.0 and -s.v_sep_mps < 1.0 / alpha
+        assert s.x_sep_m == 0.0 and abs(x[-1]) < 1e-12
 
 
 @pytest.mark.parametrize("gravity", [False, True])

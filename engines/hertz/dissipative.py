@@ -5,10 +5,12 @@ Law (Hunt & Crossley 1975, Eq. for the "damped Hertz" contact)::
     F = k x^(3/2) (1 + alpha xdot),   m x'' = m g_c - F,   x(0) = 0,  x'(0) = v0
 
 with ``g_c = g`` when gravity acts during contact and 0 for the paper's Eq. 1 form.
-Contact ends when F reaches 0: at x = 0, or earlier when ``1 + alpha xdot`` reaches 0 on
-the way out (the head then leaves with a residual compression x_sep > 0; the surface is
-taken to keep its deformation, so the force does not re-engage). The coefficient of
-restitution is ``e = -xdot(t_sep) / v0``.
+Contact ends at x = 0. F cannot reach 0 earlier, with x > 0: ``u = 1 + alpha xdot`` obeys
+``u' = alpha g_c - (alpha k / m) x^(3/2) u`` and starts at ``1 + alpha v0 > 0``, so at u = 0 its
+slope is ``alpha g_c >= 0`` and u never crosses 0 (with g_c = 0, ``u(t) = u(0) exp(-(alpha k / m)
+int_0^t x^(3/2) dt)`` exactly; ``tests/test_dissipation.py`` checks that identity on the
+solution). The residual compression at separation is therefore 0, and the force needs no
+separate end event. The coefficient of restitution is ``e = -xdot(t_sep) / v0``.
 
 alpha (s/m) from a requested e (``damping_formula``):
 
@@ -69,11 +71,12 @@ def published_alpha(e: float, v0_mps: float, formula: str) -> float:
 class DissipativeImpact:
     """One solved Hunt–Crossley impact (SI).
 
-    t_sep_s: contact duration (force > 0); x_sep_m: residual compression at separation;
+    t_sep_s: contact duration (force > 0); x_sep_m: compression at separation, always 0
+    (module docstring), kept for the drop record's ``residual_compression_mm``;
     v_sep_mps: xdot at separation (< 0); restitution: -v_sep / v0; peak_force_N,
     t_peak_s: force peak and its time; max_compression_m, t_max_compression_s;
     dissipated_J: integral of alpha k x^1.5 xdot^2 dt (by quadrature of the solution);
-    ends_by: "x=0" or "force=0" (residual compression).
+    ends_by: always "x=0" (the record's ``contact_ends_by``).
     """
 
     mass_kg: float
@@ -141,26 +144,20 @@ def solve(m: float, k: float, v0: float, alpha: float, g: float = 9.81) -> Dissi
     def out_x(_t, y):
         return y[0]
 
-    def out_f(_t, y):
-        return 1.0 + alpha * y[1]
-
     jerk.direction, vel.direction = -1, -1
     out_x.terminal, out_x.direction = True, -1
-    out_f.terminal, out_f.direction = True, -1
     # an upper bound on the duration: the elastic pulse grows with neither damping nor gravity
     # beyond a few times its own length
     d_el = (1.25 * m * v0 ** 2 / k) ** 0.4
     t_max = 50.0 * 2.9432 * d_el / v0
     sol = integrate.solve_ivp(rhs, (0.0, t_max), [0.0, v0], method="DOP853", rtol=RTOL,
                               atol=[1e-15 * d_el, 1e-13 * v0], dense_output=True,
-                              events=[jerk, vel, out_x, out_f])
+                              events=[jerk, vel, out_x])
     if sol.status != 1:
         raise RuntimeError(f"hertz: the dissipative contact did not end within {t_max:.3g} s "
                            f"(alpha {alpha:g} s/m); {sol.message}")
-    ends = "x=0" if len(sol.t_events[2]) else "force=0"
-    t_sep = float(sol.t_events[2][0] if ends == "x=0" else sol.t_events[3][0])
-    y_sep = sol.y_events[2][0] if ends == "x=0" else sol.y_events[3][0]
-    x_sep = 0.0 if ends == "x=0" else float(y_sep[0])
+    t_sep = float(sol.t_events[2][0])
+    y_sep = sol.y_events[2][0]
     t_pk = float(sol.t_events[0][0])
     y_pk = sol.y_events[0][0]
     t_xm = float(sol.t_events[1][0])
@@ -176,8 +173,8 @@ def solve(m: float, k: float, v0: float, alpha: float, g: float = 9.81) -> Dissi
         for a, b in ((0.0, t_pk), (t_pk, t_xm), (t_xm, t_sep)):
             if b > a:
                 diss += integrate.quad(power, a, b, epsabs=0, epsrel=1e-11, limit=400)[0]
-    return DissipativeImpact(m, k, v0, alpha, g, t_sep, x_sep, float(y_sep[1]), -float(y_sep[1]) / v0,
-                             float(f_pk), t_pk, x_max, t_xm, diss, ends, sol.sol)
+    return DissipativeImpact(m, k, v0, alpha, g, t_sep, 0.0, float(y_sep[1]), -float(y_sep[1]) / v0,
+                             float(f_pk), t_pk, x_max, t_xm, diss, "x=0", sol.sol)
 
 
 def restitution_of(m: float, k: float, v0: float, alpha: float, g: float = 9.81) -> float:
@@ -255,25 +252,16 @@ class DissipativeHertzEngine:
 
     def simulate(self, scene: DropScene) -> Trajectory:
         imp = self.impact(scene)
-        m, g = imp.mass_kg, imp.gravity_mps2
+        m = imp.mass_kg
         # the force peak and the maximum compression are samples, so that sampled maxima are exact
         knots = (0.0, imp.t_peak_s, imp.t_max_compression_s, imp.t_sep_s)
         parts = [np.linspace(a, b, max(3, int(round(self.n_samples * (b - a) / imp.t_sep_s)) + 1))
                  for a, b in zip(knots[:-1], knots[1:])]
         t = np.concatenate([parts[0]] + [p[1:] for p in parts[1:]])
         x, v = imp.state(t)
-        x[0] = 0.0
-        if imp.ends_by == "x=0":  # the event is the crossing itself; the dense output lands within ~1e-17 m
-            x[-1] = 0.0
+        # the end is the x = 0 event itself; the dense output lands within ~1e-17 m of it
+        x[0] = x[-1] = 0.0
         f = imp.force(x, v)
-        if imp.x_sep_m > 0:  # free flight of the head's centre until it clears the surface
-            vs, xs = imp.v_sep_mps, imp.x_sep_m
-            t_out = (-vs + math.sqrt(vs * vs - 2 * g * xs)) / g if g > 0 else xs / -vs
-            tf = np.linspace(0.0, 1.05 * t_out, 41)[1:]
-            t = np.concatenate([t, imp.t_sep_s + tf])
-            x = np.concatenate([x, xs + vs * tf + 0.5 * g * tf ** 2])
-            v = np.concatenate([v, vs + g * tf])
-            f = np.concatenate([f, np.zeros_like(tf)])
         return Trajectory(t_s=t, x_m=x, v_mps=v, a_mps2=f / m, force_N=f, mass_kg=m, engine=self.name,
                           scene=scene.name, contact_gravity=self.contact_gravity,
                           info={"stiffness_N_per_m1p5": imp.stiffness_N_per_m1p5, "v0_mps": imp.v0_mps,
