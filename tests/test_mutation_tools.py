@@ -82,7 +82,13 @@ def test_every_n_sample_and_the_module_table(tmp_path):
     (st / "recheck.json").write_text(json.dumps({pre + "8": "killed"}))
     table, worst = ms.modules_table(tmp_path)
     assert worst == 100.0 * 5 / 7          # killed 5 of 7 live (2, 4 left; the equivalent and the unrun out)
-    assert "| `engines.hertz.fast` | 9 | all | 8 | 5 | 1 | 1 | 1 | 1 | 1 | **71.4 %** | 1.5 min |" in table
+    assert "| `engines.hertz.fast` | 9 | all | 8 | 5 | 1 | 1 | 1 | 1 | 1 | 1 | **71.4 %** | 1.5 min |" in table
+    # a timeout (mutmut's CPU limit) that passes in a fresh process is a survivor; one that fails stays killed
+    (st / "recheck.json").write_text(json.dumps({pre + "8": "killed", pre + "3": "survived"}))
+    c, surv = ms.module_counts(st)
+    assert (c["killed"], c["survived"], c["timeouts not re-checked"]) == (4, 2, 0) and pre + "3" in " ".join(surv)
+    (st / "recheck.json").write_text(json.dumps({pre + "3": "timeout"}))
+    assert ms.module_counts(st)[0]["killed"] == 4 and ms.timeouts(st) == [pre + "3"]
     names = sorted(codes)
     assert ms.sample(names, 1, every=4) == names[1::4]
 

@@ -216,7 +216,18 @@ def _survivors(stage: Path, offset: int) -> list[str]:
             and k not in EQUIVALENT]
 
 
-def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None, one_process: bool = False) -> dict:
+def timeouts(stage: Path) -> list[str]:
+    """The sampled mutants of a module stage that mutmut recorded as timeouts (its CPU limit)."""
+    codes = all_mutants(stage)
+    run = json.loads((stage / "run.json").read_text()) if (stage / "run.json").exists() else {}
+    return [k for k in sample(codes, run.get("offset", 0), run.get("every", 1)) if STATUS.get(codes[k]) == "timeout"]
+
+
+def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None, one_process: bool = False,
+            timeouts_limit_s: float | None = None) -> dict:
+    """Re-run a stage's survivors (or, with ``timeouts_limit_s``, its timeouts, each in a fresh process
+    stopped after that many seconds of wall time: "timeout" then, a hang or a slowdown the tests show;
+    "survived" when the tests pass) against the checkout's current tests; results in recheck.json."""
     import os
     import subprocess
     path = stage / "recheck.json"
@@ -227,7 +238,7 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None,
             from tools.mutation_stage import selection
         else:
             from mutation_stage import selection
-        names = [s.split()[0] for s in module_counts(stage)[1]]
+        names = timeouts(stage) if timeouts_limit_s else [s.split()[0] for s in module_counts(stage)[1]]
         src = json.loads((stage / "selection.json").read_text())["source"]
         tests = tests or selection(src.removeprefix("hertz_head_drop/"))["tests"]   # test_mut_ files added since
         root = Path(__file__).resolve().parents[1]
@@ -236,6 +247,9 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None,
                 shutil.copy2(root / t, stage / "mutants" / t)
     else:
         names = _survivors(stage, offset)
+    if timeouts_limit_s:
+        return _recheck_timeouts(stage, [k for k in names if not (only and only not in k)], tests, done, path,
+                                 timeouts_limit_s, env)
     if one_process:
         return _recheck_here(stage, [k for k in names if not (only and only not in k)], tests, done, path)
     for k in names:
@@ -249,6 +263,23 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None,
         tmp = path.with_suffix(".tmp")
         tmp.write_text(json.dumps(done, indent=1, sort_keys=True))
         tmp.replace(path)
+    return done
+
+
+def _recheck_timeouts(stage: Path, names, tests, done: dict, path: Path, limit_s: float, env: dict) -> dict:
+    import subprocess
+    for k in names:
+        if k in done:
+            continue
+        try:
+            r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
+                                *tests], cwd=stage / "mutants", env=dict(env, MUTANT_UNDER_TEST=k),
+                               capture_output=True, text=True, timeout=limit_s)
+            done[k] = "killed" if r.returncode == 1 else ("survived" if r.returncode == 0 else f"exit {r.returncode}")
+        except subprocess.TimeoutExpired:
+            done[k] = "timeout"
+        print(done[k], k, flush=True)
+        path.write_text(json.dumps(done, indent=1, sort_keys=True))
     return done
 
 
@@ -321,6 +352,11 @@ def module_counts(stage: Path) -> tuple[collections.Counter, list[str]]:
     c, survivors = collections.Counter(), []
     for k in names:
         st = STATUS.get(codes[k], "suspicious")
+        if st == "timeout":      # mutmut's CPU limit; only a fresh re-check (recheck --timeouts) tells a hang
+            if fresh.get(k) == "survived":      # ... from a test set-up the limit did not allow for
+                st = "survived"
+            elif fresh.get(k) not in ("killed", "timeout"):
+                c["timeouts not re-checked"] += 1
         st = "killed" if st in KILLED else st
         if st in ("survived", "no tests") and k in EQUIVALENT:
             st = "equivalent"
@@ -349,8 +385,9 @@ def show_survivors(stage: Path) -> str:
 
 def modules_table(dest: Path) -> tuple[str, float]:
     """The per-module table of the module stages under ``dest`` (Markdown) and the worst score (%)."""
-    lines = ["| module | mutants | sample | run | killed | of which in a fresh process | equivalent | survived (not equivalent) | "
-             "no tests | not run | score | wall time |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| module | mutants | sample | run | killed | of which in a fresh process | of which timeouts not re-checked | "
+             "equivalent | survived (not equivalent) | no tests | not run | score | wall time |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     worst, tail = 100.0, []
     for st in sorted(p.parent for p in Path(dest).glob("*/selection.json")):
         c, surv = module_counts(st)
@@ -358,11 +395,11 @@ def modules_table(dest: Path) -> tuple[str, float]:
         live = c["killed"] + c["survived"] + c["no tests"] + c["suspicious"]
         pct = 100.0 * c["killed"] / live if live else float("nan")
         worst = min(worst, pct) if live else worst
-        n = sum(v for k, v in c.items() if k not in ("all", "killed in a fresh process"))
+        n = sum(v for k, v in c.items() if k not in ("all", "killed in a fresh process", "timeouts not re-checked"))
         wall = f"{run['wall_s'] / 60:.1f} min" if "wall_s" in run else "?"
         every = run.get("every", 1)
         lines.append(f"| `{st.name}` | {c['all']} | {'all' if every == 1 else f'1/{every}'} | {n - c['not checked']} | {c['killed']} | {c['killed in a fresh process']} | "
-                     f"{c['equivalent']} | {c['survived'] + c['suspicious']} | {c['no tests']} | {c['not checked']} | **{pct:.1f} %** | {wall} |")
+                     f"{c['timeouts not re-checked']} | {c['equivalent']} | {c['survived'] + c['suspicious']} | {c['no tests']} | {c['not checked']} | **{pct:.1f} %** | {wall} |")
         tail += surv
     return "\n".join(lines) + "\n\nsurvivors:\n" + "\n".join(tail), worst
 
@@ -376,6 +413,8 @@ def main(argv=None) -> int:
     ap.add_argument("--only", help="recheck: only mutants whose name contains this")
     ap.add_argument("--one-process", action="store_true", help="recheck a module stage in this one process "
                     "(one pytest session per mutant; much faster on a loaded machine)")
+    ap.add_argument("--timeouts", type=float, metavar="LIMIT_S", help="recheck a module stage's timeouts instead, "
+                    "each in a fresh process stopped after LIMIT_S seconds of wall time")
     ap.add_argument("--offset", type=int, default=0, help="which residue of the sample rate (default 0)")
     ap.add_argument("--stage", type=Path, default=Path("."), help="the stage directory (default: here)")
     a = ap.parse_args(argv)
@@ -398,7 +437,7 @@ def main(argv=None) -> int:
         if not a.tests and not (a.stage / "selection.json").exists():
             print("mutation_score: recheck needs --tests FILE...", file=sys.stderr)
             return 2
-        recheck(a.stage.resolve(), a.offset, a.tests, a.only, a.one_process)
+        recheck(a.stage.resolve(), a.offset, a.tests, a.only, a.one_process, a.timeouts)
     else:
         print(score(a.stage, a.offset))
     return 0

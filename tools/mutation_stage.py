@@ -93,6 +93,59 @@ MODULES: dict[str, tuple[tuple[str, ...] | None, tuple[str, ...]]] = {
     "engines/user_model.py": (("xǁIsolatedHeadǁ", "x_impact_direction", "x_rotation_onto", "x_turn_to_site"),
                               ("tests/test_oracles_geometry.py", "tests/test_oracles_effective_mass.py",
                                "tests/test_model_families.py")),
+    # --- the engines' user-model and export code (issue 27, second run) ---
+    "engines/mujoco/effective_mass.py": (None, ("tests/test_oracles_effective_mass.py", "tests/test_user_contact.py",
+                                                "tests/test_eccentric_strike.py", "tests/test_third_party_models.py")),
+    # the whole-model recalibration and the patch's numbers (not the XML comment's text)
+    "engines/mujoco/patch.py": (("x_calibrate_for_mass", "x__dissipation", "x__patch_geoms", "x__patch_options",
+                                 "x_apply_mujoco"),
+                                ("tests/test_oracles_mass_rescaling.py", "tests/test_user_contact.py",
+                                 "tests/test_mujoco_damped_apply.py", "tests/test_damped_patches.py",
+                                 "tests/test_third_party_models.py")),
+    # the record's derived fields, the scene and its re-simulation (not the default-class text)
+    "engines/mujoco/export.py": (("x__status", "x_scene_xml", "x_simulate_mjcf", "x__record"),
+                                 ("tests/test_oracles_export_records.py", "tests/test_mujoco_scene_template.py",
+                                  "tests/test_calibration_records.py", "tests/test_mujoco.py", "tests/test_export_guard.py")),
+    "engines/mujoco/equivalent_sphere.py": (None, ("tests/test_third_party_models.py", "tests/test_user_contact.py",
+                                                   "tests/test_oracles_effective_mass.py", "tests/test_model_families.py")),
+    # the head's mass, inertia and drop scene (not the body/geom selection messages)
+    "engines/mujoco/isolate.py": (("x__head_contact", "x__given_mass", "x__body_mass", "x__geom_mass",
+                                   "x__geom_own_inertia", "x_build_mujoco_drop", "x_simulate_mujoco"),
+                                  ("tests/test_user_contact.py", "tests/test_oracles_effective_mass.py",
+                                   "tests/test_model_families.py", "tests/test_third_party_models.py",
+                                   "tests/test_check_model_api.py")),
+    # the isolated head's drop, its stiffness rule and the patch (not the client and file loading)
+    "engines/pybullet/user_model.py": (("x__shapes", "x__build_head", "x__rollout_head", "x_simulate_pybullet",
+                                        "x_pybullet_stiffness", "x_apply_pybullet"),
+                                       ("tests/test_user_contact.py", "tests/test_damped_patches.py",
+                                        "tests/test_model_families.py", "tests/test_pybullet_head_contact.py",
+                                        "tests/test_check_model.py")),
+    "engines/pybullet/export.py": (("x__engine_settings", "x__restitution_damping", "x__speed_law", "x__record",
+                                    "x__tail"),
+                                   ("tests/test_oracles_export_records.py", "tests/test_pybullet.py",
+                                    "tests/test_calibration_records.py", "tests/test_pybullet_scene_template.py",
+                                    "tests/test_fit_pybullet_mutants.py")),
+    "engines/pybullet/export_damped.py": (None, ("tests/test_pybullet_alpha_mode.py", "tests/test_damped_patches.py",
+                                                 "tests/test_fit_pybullet_mutants.py", "tests/test_calibration_records.py")),
+    "engines/pybullet/head_urdf.py": (("x_urdf_text",), ("tests/test_oracles_export_records.py",
+                                                         "tests/test_pybullet_scene_template.py", "tests/test_pybullet.py")),
+    "engines/opensim/user_model.py": (("x_isolate_opensim", "x_simulate_opensim", "x_apply_opensim"),
+                                      ("tests/test_opensim.py", "tests/test_damped_patches.py")),
+    # the file's contact, its record and notes (not the model loading)
+    "engines/opensim/export.py": (("x_worst_at", "x_start_note", "x_dissipation_note", "x__scenes", "x__file_contact",
+                                   "x__record", "x_write_osim"),
+                                  ("tests/test_opensim.py", "tests/test_opensim_alpha_mode.py", "tests/test_issue25.py",
+                                   "tests/test_calibration_records.py")),
+    # --- the report's aggregations (issue 27, second run): the numbers and counts, not the text ---
+    "compare/reproduce.py": (("x_pct", "x__rows_from", "x_reproduction_table", "x_table_average_check"),
+                             ("tests/test_claims_paper.py", "tests/test_report_sections.py", "tests/test_paper_model.py")),
+    "compare/sections/engines_vs_hertz.py": (("x__age_group", "x__signed_worst", "x__test_departures"),
+                                             ("tests/test_report_sections.py",)),
+    "compare/sections/untuned_defaults.py": (("x_analyse", "x__signed", "x_summary"), ("tests/test_report_baselines.py",)),
+    "compare/sections/pasted_urdf.py": (("x_compute", "x__beside", "x__signed_worst"), ("tests/test_report_baselines.py",)),
+    "compare/sections/summary_table.py": (("x_summary_from_reproduction",), ("tests/test_report_sections.py",)),
+    "compare/sections/gravity_during_contact.py": (("x_peak_rows", "x_closer_counts"), ("tests/test_report_sections.py",)),
+    "compare/sections/whole_body_falls.py": (("x_compute",), ("tests/test_whole_body_falls.py",)),
 }
 # tests that run a checkout script by its path (compare/drop.py ...): the stage has no such path, and the
 # script would import the installed package, not the stage's mutants, so they are left out
@@ -101,10 +154,17 @@ SETS = {"core": (), "extended": tuple(MODULES), "all": tuple(MODULES)}
 ENV = {"HHD_REQUIRE_ENGINES": "mujoco,pybullet", "MPLBACKEND": "Agg"}
 
 
+# mutmut 3.8 kills a mutant's test run at ceil((t + timeout_constant) * timeout_multiplier * 2) s of CPU,
+# t the selected tests' recorded durations, which leave out fixture set-up; with its default constant of
+# 1 s a test whose module fixture runs an export or a report (seconds of set-up, ~0 s recorded) hit the
+# limit unmutated and was counted "timeout" (= killed). 60 s puts the limit at >= 360 s of CPU.
+TIMEOUT_CONSTANT_S = 60.0
+
+
 def _config(sources, tests) -> str:
     return (f"[tool.mutmut]\nsource_paths = {list(sources)!r}\nalso_copy = [\"hertz_head_drop\", \"tests\"]\n"
             f"pytest_add_cli_args_test_selection = {list(tests)!r}\npytest_add_cli_args = {PYTEST_ARGS!r}\n"
-            f"timeout_multiplier = 3.0\n")
+            f"timeout_multiplier = 3.0\ntimeout_constant = {TIMEOUT_CONSTANT_S!r}\n")
 
 
 CONFIG = _config(SOURCES, TESTS)
