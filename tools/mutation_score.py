@@ -34,7 +34,11 @@ import sys
 from pathlib import Path
 
 RATE = {"engines.hertz.reference": 3, "engines.metrics": 3, "engines.mujoco.fit": 8,
-        "engines.pybullet.fit": 8, "compare.check_model": 1}
+        "engines.pybullet.fit": 8, "compare.check_model": 1,
+        # the modules issue 24 split out of the core ones keep their parent's rate
+        "engines.mujoco.timestep_search": 8, "engines.pybullet.speed_law": 8, "engines.pybullet.restitution": 8,
+        "engines.pybullet.scheduled": 8, "engines.pybullet.tune": 8, "compare.check_stages": 1,
+        "compare.check_grade": 1}
 
 R, M = "hertz_head_drop.engines.hertz.reference.", "hertz_head_drop.engines.metrics."
 J, P = "hertz_head_drop.engines.mujoco.fit.", "hertz_head_drop.engines.pybullet.fit."
