@@ -131,3 +131,45 @@ def test_the_dissipated_energy_is_the_lost_kinetic_energy(e, v0):
     imp = D.solve(M, K, v0, D.exact_alpha(M, K, v0, e, 9.81), 9.81)
     assert imp.ends_by == "x=0"
     assert imp.dissipated_J == pytest.approx(0.5 * M * v0 ** 2 * (1 - imp.restitution ** 2), rel=1e-10)
+
+
+def test_unknown_formula_lists_every_valid_one():
+    """alpha_for and the engine name all four formulas (words written here)."""
+    for call in (lambda: D.alpha_for(M, K, V0, 0.7, "hunt"),
+                 lambda: D.DissipativeHertzEngine(restitution=0.7, damping_formula="hunt")):
+        with pytest.raises(D.SceneError) as err:
+            call()
+        assert str(err.value) == ("damping formula 'hunt' is unknown; valid: exact, hunt_crossley, "
+                                  "lankarani_nikravesh, flores")
+
+
+def test_the_engine_needs_exactly_one_of_restitution_or_alpha():
+    for kw in ({}, {"restitution": 0.7, "alpha_s_per_m": 0.1}):
+        with pytest.raises(D.SceneError) as err:
+            D.DissipativeHertzEngine(**kw)
+        assert str(err.value) == "DissipativeHertzEngine: give exactly one of restitution or alpha_s_per_m"
+
+
+def test_a_given_alpha_is_recorded_as_given_and_the_info_holds_the_odes_values():
+    """With alpha given, the record says formula "given"; the trajectory's info carries v0 and the
+    exact peak force, equal to the test's own ODE."""
+    scene = registry.drop("9mo", "aluminium", 0.3)
+    alpha = 0.2
+    eng = D.DissipativeHertzEngine(alpha_s_per_m=alpha)
+    assert eng.damping_formula == "given"
+    tr = eng.simulate(scene)
+    assert tr.info["dissipation"]["damping_formula"] == "given"
+    assert tr.info["v0_mps"] == scene.v0_mps
+    e_ode, f_ode = _ode(scene.mass_kg, scene.stiffness_N_per_m1p5, scene.v0_mps, alpha, scene.gravity_mps2)
+    assert tr.info["exact"]["peak_force_N"] == pytest.approx(f_ode, rel=1e-6)
+    assert tr.info["dissipation"]["coefficient_of_restitution"] == pytest.approx(e_ode, abs=1e-6)
+
+
+def test_a_head_that_settles_names_the_time_bound():
+    """So damped that the head settles on the surface (alpha v0 = 50, gravity on): the contact never
+    ends, and the error names the bound, 50 elastic pulse widths: 50 x 2.9432 (1.25 m v0^2 / k)^0.4 / v0
+    (the elastic width, Hertz 1882, as in the module)."""
+    bound = 50 * 2.9432 * (1.25 * M * V0 ** 2 / K) ** 0.4 / V0
+    with pytest.raises(RuntimeError) as err:
+        D.solve(M, K, V0, 50.0 / V0, 9.81)
+    assert f"did not end within {bound:.3g} s" in str(err.value)

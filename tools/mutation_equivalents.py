@@ -38,7 +38,11 @@ EXTENDED = {
                                     "46 iterations at most (measured: v0 0.5-6.3 m/s, e 0.2-0.999, g 0 and 9.81)",
     D + "xǁDissipativeImpactǁstate__mutmut_10": "asarray without dtype=float: np.clip to float bounds makes float times "
                                                  "of any numeric input",
-    D + "x_solve__mutmut_76": "event direction -2 for -1: solve_ivp uses only the sign of direction",
+    # (solve renumbered on 2026-12-18 when its unreachable force-zero end was removed: 76 is now 66)
+    **{D + f"x_solve__mutmut_{i}": "event direction -2 for -1: solve_ivp uses only the sign of direction"
+       for i in (66, 68, 72)},
+    D + "x_solve__mutmut_173": "b >= a for b > a before a quadrature: at b = a the integral over [a, a] is 0 "
+                               "either way",
     # compare/protocols.py (a 1/6 sample of the grading and reference functions)
     CPR + "x__uniform__mutmut_47": "asarray without dtype=float: np.interp returns floats of any numeric channel",
     CPR + "x_grade_pulse__mutmut_90": "trough test res < previous for <=: the first trough below 10 % always has a "

@@ -149,7 +149,10 @@ MODULES: dict[str, tuple[tuple[str, ...] | None, tuple[str, ...]]] = {
 }
 # tests that run a checkout script by its path (compare/drop.py ...): the stage has no such path, and the
 # script would import the installed package, not the stage's mutants, so they are left out
-DESELECT = {"calibration/params_file.py": ("tests/test_params_file.py::test_drop_cli_resimulates_the_file",)}
+_BY_PATH = ("tests/test_opensim.py::test_drop_params_resimulates_an_exported_file",
+            "tests/test_issue25.py::test_closed_stdout_ends_the_command_quietly")
+DESELECT = {"calibration/params_file.py": ("tests/test_params_file.py::test_drop_cli_resimulates_the_file",),
+            "engines/opensim/user_model.py": _BY_PATH, "engines/opensim/export.py": _BY_PATH}
 SETS = {"core": (), "extended": tuple(MODULES), "all": tuple(MODULES)}
 ENV = {"HHD_REQUIRE_ENGINES": "mujoco,pybullet", "MPLBACKEND": "Agg"}
 

@@ -220,10 +220,9 @@ class DissipativeHertzEngine:
 
     restitution: requested e in (0, 1]; damping_formula: how alpha follows from it
     (:data:`FORMULAS`), or give ``alpha_s_per_m`` directly. The trajectory covers
-    [0, t_sep] (force peak sampled exactly) and, with residual compression, the free
-    flight until the head's position crosses the undeformed surface (x = 0), gravity
-    acting; ``info["exact"]`` holds the event-located values and ``info["dissipation"]``
-    the achieved restitution, alpha and residual compression.
+    [0, t_sep], the contact (force peak and maximum compression sampled exactly; it ends
+    at x = 0, module docstring); ``info["exact"]`` holds the event-located values and
+    ``info["dissipation"]`` the achieved restitution, alpha and residual compression (0).
     """
 
     def __init__(self, restitution: float | None = None, damping_formula: str = "exact",
