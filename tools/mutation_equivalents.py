@@ -67,6 +67,13 @@ EXTENDED = {
                                                                     "the norm makes floats of any numeric input",
     "hertz_head_drop.engines.user_model.xǁIsolatedHeadǁstrike_effective_mass_kg__mutmut_5":
         "asarray without dtype=float: the rotation only enters float products (Rb.T @ n, lowest_point_body)",
+    # engines/mujoco/patch.py (a 1/10 sample, 2026-12-18)
+    "hertz_head_drop.engines.mujoco.patch.x__patch_options__mutmut_31": "add_numeric without size=1: MuJoCo's "
+        "numeric size defaults to the data's length, 1 (the compiled numeric_size is 1 either way, "
+        "test_mut_engines_mujoco_patch.py reads it)",
+    # engines/mujoco/equivalent_sphere.py (a 1/4 sample, 2026-12-18)
+    "hertz_head_drop.engines.mujoco.equivalent_sphere.x__equivalent_sphere__mutmut_16": "a sphere geom's size "
+        "[r, 0, 1] for [r, 0, 0]: MuJoCo reads only size[0] of a sphere",
     # calibration/params_file.py (a 1/6 sample)
     "hertz_head_drop.calibration.params_file.x_load__mutmut_15": "encoding 'UTF-8' for 'utf-8': Python's codec "
                                                                  "names are case-insensitive",
