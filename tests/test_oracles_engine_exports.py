@@ -92,6 +92,10 @@ def test_apply_pybullet_writes_the_rule_into_the_urdf(tmp_path):
     again = isolate_pybullet(out, body="head")
     assert again.contact["contactStiffness"] == pytest.approx(K, rel=1e-6)
     assert again.contact["contactDamping"] == pytest.approx(12.5, rel=1e-6)
+    assert (rec["link"], rec["file"], rec["rule"]) == ("head", str(out), "K (m'/m)^0.2")
+    assert (rec["exported_contactStiffness"], rec["exported_mass_kg"], rec["exported_timestep_s"]) == (81234.5, 2.1594,
+                                                                                                     1e-4)
+    assert all(r["rule"] == "K = c v0^p (c=60123, p=0.41) x (m'/m)^0.2" for r in rec["changeDynamics_per_height"])
     # a JSON without lateralFriction: 0.5
     no_fr = json.loads(json.dumps(PB_PARAMS))
     del no_fr["engine_parameters"]["lateralFriction"]
@@ -228,6 +232,13 @@ def test_opensim_export_record_re_derived_from_its_primary_fields(opensim_export
     assert (m, R, k) == (scenes[0].mass_kg, scenes[0].head.radius_m, scenes[0].stiffness_N_per_m1p5)
     ep = doc["engine_parameters"]
     assert ep["k_N_per_m1p5"] == k
+    assert (ep["static_friction"], ep["dynamic_friction"], ep["viscous_friction"]) == (0.0, 0.0, 0.0)
+    assert (doc["engine"], doc["subject"], doc["surface"], doc["mode"]) == ("opensim", scenes[0].head.name, "aluminium",
+                                                                        "native_hertz")
+    assert doc["heights_m"] == OS_HEIGHTS and doc["timestep_s"] == DT and doc["integrator"]["max_step_s"] == DT
+    assert doc["reference"].startswith("Hertz with gravity" if label == "elastic" else "Hunt-Crossley with gravity")
+    if label != "elastic":
+        assert "restitution 0.75 by exact, engines.hertz.dissipative" in doc["reference"]
     assert doc["contact_modulus_Pa"] == pytest.approx(3 * k / (4 * math.sqrt(R)), rel=1e-15)
     assert ep["stiffness"] == pytest.approx(2 ** 1.5 * doc["contact_modulus_Pa"], rel=1e-15)
     # every error is the engine's metric against the reference's, in percent; the verdict is theirs
@@ -256,11 +267,12 @@ def test_opensim_export_record_re_derived_from_its_primary_fields(opensim_export
         assert ep["dissipation"] == 0.0 and doc["restitution"] is None
         return
     rs = doc["restitution"]
+    assert (rs["target"], rs["damping_formula"], rs["alpha_mode"]) == (0.75, "exact", label)
     own = [own_alpha(s) / 1.5 for s in scenes]             # c per height from the test's ODE (measured 1e-10)
     if label == "constant":
         v_mid = sorted(scenes, key=lambda s: s.v0_mps)[1]
         c_mid = own[scenes.index(v_mid)]
-        assert rs["alpha_height_m"] == v_mid.drop_height_m == 0.3
+        assert rs["alpha_height_m"] == v_mid.drop_height_m == 0.3 and rs["alpha_v0_mps"] == v_mid.v0_mps
         assert rs["alpha_s_per_m"] == pytest.approx(1.5 * c_mid, rel=1e-9)
         own = [c_mid] * 3
     for row, want in zip(rs["c_per_height"], own):
@@ -368,7 +380,10 @@ def test_damped_pybullet_record_re_derived_from_its_primary_fields(damped_export
                                                             scenes[0].stiffness_N_per_m1p5)
     v = [math.sqrt(2 * G * h) for h in PB_HEIGHTS]
     assert doc["impact_speeds_mps"] == pytest.approx(v, rel=1e-15) and doc["heights_m"] == list(PB_HEIGHTS)
-    assert doc["timestep_s"] == DT and doc["mode"] == "dissipative"
+    assert doc["timestep_s"] == DT and doc["mode"] == "dissipative" and doc["surface"] == "aluminium"
+    assert doc["physics_engine_parameters"]["fixedTimeStep"] == DT
+    assert doc["physics_engine_parameters"]["gravity"] == [0.0, 0.0, -G]
+    assert doc["engine_parameters"]["lateralFriction"] == 0.5 and doc["restitution"]["target"] == 0.75
     assert [f["v0_mps"] for f in doc["fits"]] == pytest.approx(v, rel=1e-15)
     # the speed laws: least squares in log-log through the per-height fits, and their stated deviation
     x = np.log(v)
