@@ -37,10 +37,12 @@ from hertz_head_drop.engines.mujoco.whole_model import prepare_whole_model  # no
 from hertz_head_drop.engines.user_model import IsolatedHead  # noqa: E402
 
 UP = np.array([0.0, 0.0, 1.0])
+FIXTURES = Path(__file__).resolve().parent / "fixtures"
 J_NS, DT_S = 1e-3, 1e-4
 # One explicit step: the impulse acts through the Jacobian at the start pose, dv is read at the
 # pose after the step, turned by |omega| dt; the error is first order in J dt (measured 1.6e-7 of
-# m_eff at J = 1e-3 N s, dt = 1e-4 s, 1.6e-6 at 1e-2 N s), so 1e-5 bounds it ten times over.
+# m_eff at J = 1e-3 N s, dt = 1e-4 s, 1.6e-6 at 1e-2 N s; 1.2e-6 for the chin fixture, whose head
+# turns fastest), so 1e-5 bounds it with room.
 IMPULSE_REL = 1e-5
 
 
@@ -136,6 +138,16 @@ def _iso_case(tmp_path, case):
         model, d = _drop_state(head)
         com = d.xipos[1]
         return head, model, d, np.array([com[0], com[1], _lowest_corner_z(d, 1, half)]), "m"
+    if case == "fixture_chin":  # tests/fixtures: the off-centre chin sphere lies lowest and strikes
+        head = iso.isolate_mujoco(FIXTURES / "chin_strike.xml", body="head")
+        model, d = _drop_state(head)
+        chin = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "chin")
+        return head, model, d, d.geom_xpos[chin] - 0.02 * UP, "below"
+    if case == "fixture_corner_mesh":   # tests/fixtures: a mesh whose lowest corner is off the COM
+        head = iso.isolate_mujoco(FIXTURES / "corner_mesh_head.xml", body="head")
+        model, d = _drop_state(head)
+        com = d.xipos[1]
+        return head, model, d, np.array([com[0], com[1], _lowest_vertex(model, d, 1)[2]]), "m"
     # a mesh: the equivalent sphere touches at the mesh's lowest vertex
     head = iso.isolate_mujoco(_head_xml(tmp_path / "m.xml", '<geom type="mesh" mesh="hm" mass="0"/>', ipos=OFF,
                                         body_rot=TURN, iq=AXES, asset=_mesh_asset()), body="head")
@@ -143,14 +155,14 @@ def _iso_case(tmp_path, case):
     return head, model, d, _lowest_vertex(model, d, 1), "below"
 
 
-@pytest.mark.parametrize("case", ["centred", "off_centre", "box", "mesh"])
+@pytest.mark.parametrize("case", ["centred", "off_centre", "box", "mesh", "fixture_chin", "fixture_corner_mesh"])
 def test_isolated_effective_mass_by_an_impulse_in_the_engine(tmp_path, case):
     head, model, d, p, regime = _iso_case(tmp_path, case)
     got = isolated_effective_mass(head)
     assert impulse_mass(model, d.qpos, 1, p) == pytest.approx(got, rel=IMPULSE_REL)
     if regime == "m":           # a strike straight below the COM: no rotation, m_eff = m
         assert got == pytest.approx(head.mass_kg, rel=1e-12)
-    else:                       # off the COM: the head turns about the contact (measured 0.879, 0.893 m)
+    else:                       # off the COM: the head turns about the contact (measured 0.879, 0.893, 0.330 m)
         assert got < 0.95 * head.mass_kg
 
 
