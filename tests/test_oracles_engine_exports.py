@@ -69,6 +69,11 @@ def test_apply_pybullet_writes_the_rule_into_the_urdf(tmp_path):
                    '</link><joint name="neck" type="revolute"><parent link="torso"/><child link="head"/>'
                    '<origin xyz="0 0 0.2"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/>'
                    '</joint></robot>')
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "meshes" / "t.obj").write_text("v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 2 3\nf 1 2 4\nf 1 3 4\n"
+                                               "f 2 3 4\n")
+    src.write_text(src.read_text().replace('<link name="torso">', '<link name="torso"><visual><geometry><mesh '
+                                           'filename="meshes/t.obj"/></geometry></visual>'))
     head = isolate_pybullet(src, body="head")
     assert head.mass_kg == 1.3 and head.contact["contactStiffness"] == 5.0
     out = tmp_path / "kid_patched.urdf"
@@ -88,6 +93,9 @@ def test_apply_pybullet_writes_the_rule_into_the_urdf(tmp_path):
         assert row["changeDynamics"] == {"linkIndex": 0, "contactStiffness": pytest.approx(60123.0 * v0 ** 0.41 * f,
                                                                                            rel=1e-12),
                                          "contactDamping": 12.5}
+    # a relative mesh path made absolute, so the patched file loads from anywhere
+    (mesh,) = ET.parse(out).getroot().iter("mesh")
+    assert mesh.get("filename") == str((tmp_path / "meshes" / "t.obj").resolve())
     # PyBullet itself reads the patched link's contact as written
     again = isolate_pybullet(out, body="head")
     assert again.contact["contactStiffness"] == pytest.approx(K, rel=1e-6)
@@ -154,10 +162,22 @@ def test_isolate_opensim_reads_the_mass_sphere_offset_and_force(tmp_path):
     assert head.contact == {"force": "hc", "stiffness": S0, "dissipation": C0,
                             "contact_modulus_Pa": pytest.approx(S0 / 2 ** 1.5, rel=1e-15)}
     assert any("2 contact spheres; only 'skull' is checked" in n for n in head.notes)
+    assert head.notes[0].startswith("OpenSim: the head is dropped on a vertical slider through its contact sphere's "
+                                    "centre with the body's mass")
     nose = isolate_opensim(path, body="head", geom="nose", mass_kg=1.9)
     assert nose.mass_kg == 1.9 and nose.mass_source == "--mass" and nose.shapes[0].radius_m == NOSE_R
     assert nose.contact["force"] == "other" and nose.contact["stiffness"] == 7.0e6
     assert not any("contact spheres" in n for n in nose.notes)
+    from hertz_head_drop.engines.user_model import CheckError
+    with pytest.raises(CheckError, match="no contact geometry 'chin' on body 'head'"):
+        isolate_opensim(path, body="head", geom="chin")
+    with pytest.raises(CheckError, match=r"mass_kg=0 must be a finite number > 0 \(kg\)"):
+        isolate_opensim(path, body="head", mass_kg=0)
+    unlisted = tmp_path / "unlisted.osim"        # the skull listed by no force (a name holding it is another's)
+    unlisted.write_text(path.read_text().replace("nose", "bigskull").replace("<geometry>skull floor</geometry>",
+                                                                             "<geometry>bigskull floor</geometry>"))
+    with pytest.raises(CheckError, match="no HuntCrossleyForce lists 'skull' in unlisted.osim"):
+        isolate_opensim(unlisted, body="head")
 
 
 def test_apply_opensim_writes_simbodys_stiffness_rule(tmp_path):
@@ -262,6 +282,8 @@ def test_opensim_export_record_re_derived_from_its_primary_fields(opensim_export
     v_start = float(re.search(r"<default_speed_value>(.*?)</default_speed_value>", coord).group(1))
     assert v_start ** 2 + 2 * G * GAP_M == pytest.approx(2 * G * OS_HEIGHTS[0], rel=1e-12) and v_start < 0
     assert float(re.search(r"<mass>(.*?)</mass>", text).group(1)) == m
+    assert text.split("\n")[1].startswith(f"<!-- hertz-head-drop: {scenes[0].head.name} on aluminium, OpenSim "
+                                          f"HuntCrossleyForce with the Hertz k = {k:.6g} N/m^1.5")
     assert float(re.search(r"<radius>(.*?)</radius>", text).group(1)) == R
     if label == "elastic":
         assert ep["dissipation"] == 0.0 and doc["restitution"] is None
@@ -319,6 +341,7 @@ def test_dissipation_and_start_notes_say_the_numbers():
                     f"0.15 m (v0 {scenes[0].v0_mps:.3g} m/s); 0.601 at 2 m (v0 {scenes[1].v0_mps:.3g} m/s). Graded "
                     "against the Hunt-Crossley reference with constant alpha = 0.19 s/m.")
     assert "0.19155" in text and "(v0 1.72 m/s)" in text and "(v0 6.26 m/s)" in text
+    assert dissipation_note(c, 0.75, "exact", rows=rows) == dissipation_note(c, 0.75, "exact")   # rows need scenes
     bare = dissipation_note(c, 0.75, "exact")
     assert bare.endswith("(alpha v0 sets it).") and "median tuned height." in bare
     v_start = math.sqrt(scenes[0].v0_mps ** 2 - 2 * G * GAP_M)

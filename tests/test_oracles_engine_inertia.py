@@ -135,7 +135,9 @@ def test_a_massless_geom_gives_mass_0_and_its_shape_at_density_1000(tmp_path):
 @pytest.mark.parametrize("kind", ["ellipsoid", "capsule"])
 def test_given_mass_scales_the_geoms_own_inertia(tmp_path, kind):
     head = iso.isolate_mujoco(_geom_model(tmp_path, kind, 'density="1130"'), geom="g", mass_kg=3.1)
-    assert head.mass_kg == 3.1
+    m0 = 1130.0 * textbook(kind, SHAPES[kind], density=1.0)[0]
+    assert head.mass_kg == 3.1 and f"mass 3.1 kg from mass_kg=... (model gives {m0:.6g} kg); inertia scaled to it" \
+        in head.notes
     diag = textbook(kind, SHAPES[kind], mass=3.1)[1]
     np.testing.assert_allclose(_head_tensor(head), _tensor(diag, GROT.as_matrix()), rtol=0, atol=1e-12 * diag.max())
     with pytest.raises(CheckError, match=r"mass_kg=-1\.0 must be a finite number > 0 \(kg\)"):
@@ -214,6 +216,20 @@ def test_an_implausible_density_mass_is_warned_and_a_plausible_one_is_not(tmp_pa
         assert not [n for n in iso.isolate_mujoco(path, geom="g", mass_kg=1.0).notes if n.startswith("implausible")]
 
 
+def test_an_unnamed_geom_takes_its_own_density(tmp_path):
+    """An unnamed geom (selected as ``geom<id>``, as the report names it) is found in the spec by
+    its index: its own density, not its neighbour's."""
+    path = tmp_path / "unnamed.xml"
+    path.write_text('<mujoco><worldbody><geom type="plane" size="5 5 .1"/><body name="b" pos="0 0 1"><freejoint/>'
+                    '<geom type="sphere" size="0.05" pos="0 0 0.2" density="500"/>'
+                    '<geom type="ellipsoid" size="0.075 0.06 0.05" density="1130"/>'
+                    '<geom type="box" size="0.03 0.03 0.03" pos="0 0 -0.2" density="2000"/></body></worldbody></mujoco>')
+    head = iso.isolate_mujoco(path, geom="geom2")
+    V, diag = textbook("ellipsoid", (0.075, 0.06, 0.05), density=1130.0)
+    assert head.mass_kg == pytest.approx(1130.0 * V, rel=1e-12)
+    np.testing.assert_allclose(_head_tensor(head), np.diag(diag), rtol=0, atol=1e-12 * diag.max())
+
+
 def test_a_geom_on_a_massless_body_is_not_warned(tmp_path):
     """A welded child body with a zero <inertial>: no body mass to compare the geom's with."""
     path = tmp_path / "zero.xml"
@@ -236,7 +252,8 @@ def test_build_mujoco_drop_holds_the_heads_mass_inertia_pose_and_options(tmp_pat
     path = _head_xml(tmp_path / "o.xml", '<geom name="hg" type="box" size="0.07 0.05 0.04" mass="0"/>', ipos=OFF,
                      body_rot=TURN, iq=AXES, mass=2.3)
     text = path.read_text().replace("<mujoco>", '<mujoco><option integrator="RK4" iterations="37" '
-                                    'tolerance="1e-9" cone="pyramidal" solver="CG"/>')
+                                    'tolerance="1e-9" cone="pyramidal" solver="CG" impratio="3" '
+                                    'noslip_iterations="2"><flag override="enable"/></option>')
     path.write_text(text)
     head = iso.isolate_mujoco(path, body="head")
     gap = 0.003
@@ -247,6 +264,8 @@ def test_build_mujoco_drop_holds_the_heads_mass_inertia_pose_and_options(tmp_pat
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4 and model.opt.solver == mujoco.mjtSolver.mjSOL_CG
     assert model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
     assert model.opt.iterations == 37 and model.opt.tolerance == 1e-9
+    assert model.opt.impratio == 3 and model.opt.noslip_iterations == 2
+    assert model.opt.enableflags == int(mujoco.mjtEnableBit.mjENBL_OVERRIDE) != 0
     assert model.body_mass[1] == 2.3
     # the world inertia tensor is the head's, turned by the drop pose
     Rb = TURN.as_matrix()
@@ -260,3 +279,14 @@ def test_build_mujoco_drop_holds_the_heads_mass_inertia_pose_and_options(tmp_pat
     # the lowest corner is the gap above the plane (brute force over the corners)
     assert _lowest_corner_z(d, 1, (0.07, 0.05, 0.04)) == pytest.approx(gap, abs=1e-12)
     assert d.xpos[1][2] == pytest.approx(z_touch + gap, abs=1e-15)
+
+
+def test_build_mujoco_drop_remakes_the_heads_pair_with_its_plane():
+    """tests/fixtures/pair_head.xml: the head collides only through a <pair> with the floor;
+    the drop keeps that pair (its solref) with the drop's own plane."""
+    head = iso.isolate_mujoco(Path(__file__).resolve().parent / "fixtures" / "pair_head.xml", body="head")
+    model, _ = iso.build_mujoco_drop(head, 1e-4, 9.81)
+    assert model.npair == 1 and model.pair_solref[0].tolist() == [0.004, 1.0] and model.pair_dim[0] == 1
+    names = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, int(g)) for g in (model.pair_geom1[0],
+                                                                                  model.pair_geom2[0])}
+    assert names == {"head_g", "floor"}

@@ -354,7 +354,7 @@ def test_the_patched_equivalent_sphere_touches_where_the_mesh_does(tmp_path):
     from hertz_head_drop.engines.mujoco.equivalent_sphere import EQUIV_SPHERE, _equivalent_sphere, \
         uses_equivalent_sphere
     path = _head_xml(tmp_path / "m.xml", '<geom name="hg" type="mesh" mesh="hm" mass="2.4" contype="2" '
-                     'conaffinity="4"/>', body_rot=TURN, mass=None, asset=_mesh_asset())   # mass from the geoms
+                     'conaffinity="4" friction="0.3 0.01 0.002"/>', body_rot=TURN, mass=None, asset=_mesh_asset())   # mass from the geoms
     head = iso.isolate_mujoco(path, body="head")
     assert uses_equivalent_sphere(head)
     assert not uses_equivalent_sphere(iso.isolate_mujoco(_head_xml(tmp_path / "s.xml", '<geom type="sphere" '
@@ -369,6 +369,8 @@ def test_the_patched_equivalent_sphere_touches_where_the_mesh_does(tmp_path):
     r, _, centre, _ = _equivalent_geometry(head, head.drop_rot)
     assert m.geom_size[g][0] == rec["radius_m"] == r
     np.testing.assert_allclose(m.geom_pos[g], centre, rtol=0, atol=1e-15)
+    assert rec["centre_body_m"] == centre.tolist() and rec["radius_source"] == "the effective radius at the impact point"
+    assert m.geom_friction[g].tolist() == pytest.approx([0.3, 0.01, 0.002], rel=1e-15)
     assert (m.geom_contype[g], m.geom_conaffinity[g], m.geom_contype[hg], m.geom_conaffinity[hg]) == (2, 4, 0, 0)
     assert m.body_mass[1] == model0.body_mass[1] == 2.4 and m.geom_group[g] == 3
     assert d.geom_xpos[g][2] - rec["radius_m"] == pytest.approx(_lowest_vertex(m, d, hg)[2], abs=1e-12)
