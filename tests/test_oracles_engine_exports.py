@@ -142,6 +142,23 @@ def _osim(tmp_path) -> Path:
     return path
 
 
+def _simbody_force_N(path: Path, x: float, xdot: float, coord="free_coord_4", y0=SKULL_R - SKULL_AT[1],
+                     force="hc") -> float:
+    """The vertical force of ``force`` on the body 'head' in the .osim at ``path``, the coordinate
+    ``coord`` (a y translation, ground +y up) at ``y0 - x`` (the sphere ``x`` into the floor) and
+    moving down at ``xdot``: Simbody's own record values."""
+    osim = require("opensim")
+    model = osim.Model(str(path))
+    state = model.initSystem()
+    ty = model.getCoordinateSet().get(coord)
+    ty.setValue(state, y0 - x)
+    ty.setSpeedValue(state, -xdot)
+    model.realizeDynamics(state)
+    hc = model.getForceSet().get(force)
+    labels, values = hc.getRecordLabels(), hc.getRecordValues(state)
+    return next(values.get(i) for i in range(labels.size()) if labels.get(i) == f"{force}.head.force.Y")
+
+
 def _force_params(text: str, name: str) -> tuple[float, float]:
     """(stiffness, dissipation) of the force ``name`` read from the .osim text."""
     body = re.search(r'<HuntCrossleyForce name="%s">(.*?)</HuntCrossleyForce>' % name, text, re.S).group(1)
@@ -195,6 +212,9 @@ def test_apply_opensim_writes_simbodys_stiffness_rule(tmp_path):
     assert _force_params(text, "other") == (7.0e6, 0.9)          # a force not listing the head sphere: untouched
     assert rec["forces"] == ["hc"] and rec["stiffness"] == s and rec["dissipation"] == c
     assert rec["sphere_radius_m"] == SKULL_R and rec["contact_stiffness_N_per_m1.5"] == k
+    # Simbody's own force on the written model, the skull 4 mm into the floor at 0.5 m/s: the law
+    for x, xdot in ((0.004, 0.0), (0.004, 0.5), (0.0015, 1.2)):
+        assert _simbody_force_N(out, x, xdot) == pytest.approx(k * x ** 1.5 * (1 + 1.5 * c * xdot), rel=1e-12)
     # OpenSim reads it back so; an elastic export (no dissipation key) writes 0
     again = isolate_opensim(out, body="head")
     assert again.contact["stiffness"] == pytest.approx(s, rel=1e-15) and again.contact["dissipation"] == c
@@ -276,6 +296,11 @@ def test_opensim_export_record_re_derived_from_its_primary_fields(opensim_export
     s_file, c_in_file = _force_params(text, "head_floor_contact")
     assert s_file == pytest.approx(ep["stiffness"], rel=1e-15) and c_in_file == ep["dissipation"]
     assert 4 / 3 * s_file / 2 ** 1.5 * math.sqrt(R) == pytest.approx(k, rel=1e-14)
+    # and Simbody, on the written file, exerts the law with alpha = 1.5 c
+    osim_path = Path(opensim_exports[label][0]["files"]["osim"])
+    for x, xdot in ((0.003, 0.0), (0.003, 1.5)):
+        got = _simbody_force_N(osim_path, x, xdot, coord="drop_y", y0=R, force="head_floor_contact")
+        assert got == pytest.approx(k * x ** 1.5 * (1 + 1.5 * ep["dissipation"] * xdot), rel=1e-12)
     coord = re.search(r'<Coordinate name="drop_y">(.*?)</Coordinate>', text, re.S).group(1)
     assert float(re.search(r"<default_value>(.*?)</default_value>", coord).group(1)) == pytest.approx(R + GAP_M,
                                                                                                    rel=1e-15)
