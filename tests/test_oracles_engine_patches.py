@@ -35,22 +35,37 @@ def energy_equivalent_K(m, k, v0):
 PB_PARAMS = {"mass_kg": 2.1594, "timestep_s": 1e-4,
              "engine_parameters": {"contactStiffness": 81234.5, "contactDamping": 12.5, "lateralFriction": 0.7},
              "stiffness_law": {"c": 60123.0, "p": 0.41}}
+DAMPED = dict(PB_PARAMS, damping_law={"c": 7.5, "p": 0.62})      # a damped export also has C = cC v0^pC
+K_RULE = "K = c v0^p (c=60123, p=0.41) x (m'/m)^0.2"
+
+
+def _ratios(m_new, m0=2.1594):
+    """(K'/K, C'/C) for a head of m_new: the energy-equivalent spring at the two masses (any k, v0),
+    and the damper keeping the damping ratio C / (2 sqrt(K m)) with it: C'/C = sqrt(K'/K m'/m)."""
+    rK = energy_equivalent_K(m_new, 9.49e5, 2.4) / energy_equivalent_K(m0, 9.49e5, 2.4)
+    return rK, math.sqrt(rK * m_new / m0)
 
 
 @pytest.mark.parametrize("m_new", [0.534, 2.1594, 6.0])
 def test_pybullet_stiffness_follows_the_hertz_mass_rule(m_new):
     from hertz_head_drop.engines.pybullet.user_model import pybullet_stiffness
-    m0, K0 = PB_PARAMS["mass_kg"], PB_PARAMS["engine_parameters"]["contactStiffness"]
-    # the rule's exponent: the energy-equivalent spring at two masses (any k, v0), a closed form of its own
-    ratio = energy_equivalent_K(m_new, 9.49e5, 2.4) / energy_equivalent_K(m0, 9.49e5, 2.4)
+    K0 = PB_PARAMS["engine_parameters"]["contactStiffness"]
+    rK, rC = _ratios(m_new)
     K, C, rule = pybullet_stiffness(PB_PARAMS, m_new)
-    assert K == pytest.approx(K0 * ratio, rel=1e-12) and C == 12.5 and rule == "K (m'/m)^0.2"
+    assert K == pytest.approx(K0 * rK, rel=1e-12) and C == pytest.approx(12.5 * rC, rel=1e-12)
+    assert rule == "K (m'/m)^0.2, C (m'/m)^0.6"
     v0 = 3.1
     K, C, rule = pybullet_stiffness(PB_PARAMS, m_new, v0)
-    assert K == pytest.approx(60123.0 * v0 ** 0.41 * ratio, rel=1e-12) and C == 12.5
-    assert rule == "K = c v0^p (c=60123, p=0.41) x (m'/m)^0.2"
+    assert K == pytest.approx(60123.0 * v0 ** 0.41 * rK, rel=1e-12) and C == pytest.approx(12.5 * rC, rel=1e-12)
+    assert rule == K_RULE + ", C (m'/m)^0.6"
     no_law = {k: v for k, v in PB_PARAMS.items() if k != "stiffness_law"}
-    assert pybullet_stiffness(no_law, m_new, v0)[0] == pytest.approx(K0 * ratio, rel=1e-12)
+    assert pybullet_stiffness(no_law, m_new, v0)[0] == pytest.approx(K0 * rK, rel=1e-12)
+    # damped: the damping law at that speed, rescaled as the constant C is
+    K, C, rule = pybullet_stiffness(DAMPED, m_new, v0)
+    assert K == pytest.approx(60123.0 * v0 ** 0.41 * rK, rel=1e-12) and C == pytest.approx(7.5 * v0 ** 0.62 * rC,
+                                                                                           rel=1e-12)
+    assert rule == K_RULE + ", C = cC v0^pC (cC=7.5, pC=0.62) x (m'/m)^0.6"
+    assert pybullet_stiffness(DAMPED, m_new)[1] == pytest.approx(12.5 * rC, rel=1e-12)   # no speed: the file's C
 
 
 def test_apply_pybullet_writes_the_rule_into_the_urdf(tmp_path):
@@ -74,36 +89,80 @@ def test_apply_pybullet_writes_the_rule_into_the_urdf(tmp_path):
     assert head.mass_kg == 1.3 and head.contact["contactStiffness"] == 5.0
     out = tmp_path / "kid_patched.urdf"
     rec = apply_pybullet(head, PB_PARAMS, out, [0.15, 0.6])
-    f = (1.3 / 2.1594) ** 0.2
-    K = 81234.5 * f
+    f, fC = _ratios(1.3)
+    K, C = 81234.5 * f, 12.5 * fC
     link = next(l for l in ET.parse(out).getroot().iter("link") if l.get("name") == "head")
     (c,) = link.findall("contact")                 # the old block replaced, not kept beside it
     assert float(c.find("stiffness").get("value")) == pytest.approx(K, rel=1e-15) == rec["contactStiffness"]
-    assert float(c.find("damping").get("value")) == 12.5 == rec["contactDamping"]
+    assert float(c.find("damping").get("value")) == pytest.approx(C, rel=1e-15) == rec["contactDamping"]
     assert float(c.find("lateral_friction").get("value")) == 0.7 == rec["lateralFriction"]
-    assert f"contact stiffness {K:.6g} N/m (K (m'/m)^0.2, exported 81234.5 N/m for 2.1594 kg, m' = 1.3 kg)" \
-        in out.read_text()
+    assert (f"contact stiffness {K:.6g} N/m (K (m'/m)^0.2, C (m'/m)^0.6, exported 81234.5 N/m for 2.1594 kg, "
+            f"m' = 1.3 kg), damping {C:g}") in out.read_text()
     for h, row in zip([0.15, 0.6], rec["changeDynamics_per_height"]):
         v0 = math.sqrt(2 * G * h)
         assert row["v0_mps"] == pytest.approx(v0, rel=1e-15)
         assert row["changeDynamics"] == {"linkIndex": 0, "contactStiffness": pytest.approx(60123.0 * v0 ** 0.41 * f,
                                                                                            rel=1e-12),
-                                         "contactDamping": 12.5}
+                                         "contactDamping": pytest.approx(C, rel=1e-12)}
     # a relative mesh path made absolute, so the patched file loads from anywhere
     (mesh,) = ET.parse(out).getroot().iter("mesh")
     assert mesh.get("filename") == str((tmp_path / "meshes" / "t.obj").resolve())
     # PyBullet itself reads the patched link's contact as written
     again = isolate_pybullet(out, body="head")
     assert again.contact["contactStiffness"] == pytest.approx(K, rel=1e-6)
-    assert again.contact["contactDamping"] == pytest.approx(12.5, rel=1e-6)
-    assert (rec["link"], rec["file"], rec["rule"]) == ("head", str(out), "K (m'/m)^0.2")
+    assert again.contact["contactDamping"] == pytest.approx(C, rel=1e-6)
+    assert (rec["link"], rec["file"], rec["rule"]) == ("head", str(out), "K (m'/m)^0.2, C (m'/m)^0.6")
     assert (rec["exported_contactStiffness"], rec["exported_mass_kg"], rec["exported_timestep_s"]) == (81234.5, 2.1594,
                                                                                                      1e-4)
-    assert all(r["rule"] == "K = c v0^p (c=60123, p=0.41) x (m'/m)^0.2" for r in rec["changeDynamics_per_height"])
+    assert all(r["rule"] == K_RULE + ", C (m'/m)^0.6" for r in rec["changeDynamics_per_height"])
     # a JSON without lateralFriction: 0.5
     no_fr = json.loads(json.dumps(PB_PARAMS))
     del no_fr["engine_parameters"]["lateralFriction"]
     assert apply_pybullet(head, no_fr, tmp_path / "b.urdf", [0.3])["lateralFriction"] == 0.5
+
+
+@pytest.fixture(scope="module")
+def damped_9mo_export(tmp_path_factory):
+    """A damped (e = 0.75, alpha per impact speed) 9-month PyBullet export at 0.15, 0.3 and 2 m."""
+    require("pybullet")
+    from hertz_head_drop.engines.pybullet.export import export
+    rec = export("9mo", 1e-4, (0.15, 0.3, 2.0), tmp_path_factory.mktemp("pb_damped"), restitution=0.75)
+    return json.loads(Path(rec["files"]["json"]).read_text())
+
+
+def _sphere_urdf(path: Path, mass: float) -> Path:
+    path.write_text(f'<robot name="r"><link name="head"><inertial><mass value="{mass!r}"/><inertia ixx="0.005" '
+                    'iyy="0.005" izz="0.005" ixy="0" ixz="0" iyz="0"/></inertial><collision><geometry><sphere '
+                    'radius="0.07794"/></geometry></collision></link></robot>')
+    return path
+
+
+def _rebound(head, h, contact=None) -> float:
+    from hertz_head_drop.engines import backend
+    from hertz_head_drop.engines.metrics import metrics
+    return metrics(backend("pybullet").simulate_head(head, h, 1e-4, G, 0.05, contact_override=contact))[
+        "rebound_velocity_ratio"]
+
+
+@pytest.mark.parametrize("mass", [1.0, 4.5])
+def test_a_damped_export_applied_to_another_mass_keeps_its_restitution(tmp_path, damped_9mo_export, mass):
+    """The patched head of another mass, dropped by the engine, rebounds at the export's e: the
+    damping ratio is kept (C (m'/m)^0.6). Before: C was kept as exported, e 0.649 at 1 kg and 0.825
+    at 4.5 kg (the export's own 2.16 kg head: 0.751). Tolerance: the export's restitution tolerance,
+    0.02 (measured within 0.007 at 0.3 m, within 0.002 per height with the speed laws)."""
+    from hertz_head_drop.engines.pybullet.user_model import apply_pybullet, isolate_pybullet
+    params = damped_9mo_export
+    head = isolate_pybullet(_sphere_urdf(tmp_path / "h.urdf", mass), body="head")
+    rec = apply_pybullet(head, params, tmp_path / "patched.urdf", [0.15, 0.3, 2.0])
+    patched = isolate_pybullet(tmp_path / "patched.urdf", body="head")
+    assert patched.mass_kg == mass
+    assert _rebound(patched, 0.3) == pytest.approx(0.75, abs=0.02)
+    # the per-height calls (both speed laws at each impact speed): e = 0.75 at every height, as the
+    # per-speed reference (with the median height's constant C instead: 0.782 at 2 m for 2.16 kg)
+    for row in rec["changeDynamics_per_height"]:
+        cd = row["changeDynamics"]
+        contact = {"contactStiffness": cd["contactStiffness"], "contactDamping": cd["contactDamping"]}
+        assert _rebound(head, row["height_m"], contact) == pytest.approx(0.75, abs=0.02), row["height_m"]
 
 
 # --- OpenSim user model ------------------------------------------------------------------------

@@ -236,19 +236,27 @@ def simulate_pybullet(head: IsolatedHead, height_m: float, timestep_s: float, gr
 
 
 PB_MASS_EXPONENT = 0.2   # linear K fitted to Hertz scales as (m v^2)^0.2 k^0.8 (dimensional analysis)
+PB_DAMPING_MASS_EXPONENT = 0.6   # C ~ sqrt(K m) keeps the damping ratio, so the restitution: (m^0.2 m)^0.5
 
 
 def pybullet_stiffness(params: dict, mass_kg: float, v0_mps: float | None = None) -> tuple[float, float, str]:
-    """contactStiffness for a head of ``mass_kg`` from an exported PyBullet JSON:
-    K' = K (m'/m)^0.2 (the least-squares linear K scales as (m v0^2)^0.2 k^0.8);
-    with ``v0_mps`` and a stiffness law K = c v0^p in the JSON, the law at that speed."""
+    """(contactStiffness N/m, contactDamping N s/m, rule) for a head of ``mass_kg`` from an exported
+    PyBullet JSON: K' = K (m'/m)^0.2 (the least-squares linear K scales as (m v0^2)^0.2 k^0.8) and
+    C' = C (m'/m)^0.6 (a linear spring-damper's restitution is set by its damping ratio
+    C / (2 sqrt(K m)), kept with K'); with ``v0_mps`` and the JSON's speed laws K = c v0^p (and, in
+    a damped export, C = cC v0^pC), the laws at that speed."""
     ep = params["engine_parameters"]
-    f = (mass_kg / float(params["mass_kg"])) ** PB_MASS_EXPONENT
-    law = params.get("stiffness_law")
+    ratio = mass_kg / float(params["mass_kg"])
+    f, fC = ratio ** PB_MASS_EXPONENT, ratio ** PB_DAMPING_MASS_EXPONENT
+    law, dlaw = params.get("stiffness_law"), params.get("damping_law")
+    C, c_rule = float(ep["contactDamping"]), "C (m'/m)^0.6"
+    if v0_mps is not None and dlaw:
+        C = float(dlaw["c"]) * v0_mps ** float(dlaw["p"])
+        c_rule = f"C = cC v0^pC (cC={dlaw['c']:.6g}, pC={dlaw['p']:.4g}) x (m'/m)^0.6"
     if v0_mps is not None and law:
-        return float(law["c"]) * v0_mps ** float(law["p"]) * f, float(ep["contactDamping"]), \
-            f"K = c v0^p (c={law['c']:.6g}, p={law['p']:.4g}) x (m'/m)^0.2"
-    return float(ep["contactStiffness"]) * f, float(ep["contactDamping"]), "K (m'/m)^0.2"
+        return float(law["c"]) * v0_mps ** float(law["p"]) * f, C * fC, \
+            f"K = c v0^p (c={law['c']:.6g}, p={law['p']:.4g}) x (m'/m)^0.2, {c_rule}"
+    return float(ep["contactStiffness"]) * f, C * fC, f"K (m'/m)^0.2, {c_rule}"
 
 
 def apply_pybullet(head: IsolatedHead, params: dict, out_path: Path, heights_m) -> dict:
