@@ -8,7 +8,8 @@
 * (The isolated head's mass and inertia: tests/test_oracles_engine_inertia.py.)
 * The equivalent sphere (``engines.mujoco.equivalent_sphere``) against brute force over a
   sampled surface: the lowest point along the strike normal and the radius of curvature there
-  from a least-squares quadric through the sampled points nearest it.
+  from a least-squares quartic height function through the sampled points nearest it (its
+  minimum found by Newton steps, its Hessian there).
 """
 from __future__ import annotations
 
