@@ -251,6 +251,7 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None,
                 shutil.copy2(root / t, stage / "mutants" / t)
     else:
         names = _survivors(stage, offset)
+    _baseline(stage, tests, env)
     if timeouts_limit_s:
         return _recheck_timeouts(stage, [k for k in names if not (only and only not in k)], tests, done, path,
                                  timeouts_limit_s, env)
@@ -268,6 +269,19 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None,
         tmp.write_text(json.dumps(done, indent=1, sort_keys=True))
         tmp.replace(path)
     return done
+
+
+def _baseline(stage: Path, tests: list[str], env: dict) -> None:
+    """The tests must pass on the stage's unmutated code (MUTANT_UNDER_TEST empty), or every "killed"
+    would be the tests' own failure: a test written for a fix made after the stage was copied fails
+    there (found 2026-12-18: 27 OpenSim mutants "killed" by a PyBullet test of a later fix)."""
+    import subprocess
+    r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", *tests],
+                       cwd=stage / "mutants", env=dict(env, MUTANT_UNDER_TEST=""), capture_output=True, text=True)
+    if r.returncode != 0:
+        last = (r.stdout.strip().splitlines() or ["?"])[-1]
+        raise SystemExit(f"mutation_score: the tests fail on the stage's unmutated code ({last}); re-stage the "
+                         f"module or pass --tests that hold for it")
 
 
 def _recheck_timeouts(stage: Path, names, tests, done: dict, path: Path, limit_s: float, env: dict) -> dict:
