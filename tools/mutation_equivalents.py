@@ -74,6 +74,11 @@ EXTENDED = {
     # engines/mujoco/equivalent_sphere.py (a 1/4 sample, 2026-12-18)
     "hertz_head_drop.engines.mujoco.equivalent_sphere.x__equivalent_sphere__mutmut_16": "a sphere geom's size "
         "[r, 0, 1] for [r, 0, 0]: MuJoCo reads only size[0] of a sphere",
+    "hertz_head_drop.engines.mujoco.equivalent_sphere.x__equivalent_geometry__mutmut_39": "asarray without "
+        "dtype=float: the head's ipos is already a float array (model_file reads it from MuJoCo's body_ipos)",
+    # engines/mujoco/isolate.py (a 1/20 sample, 2026-12-18)
+    "hertz_head_drop.engines.mujoco.isolate.x_build_mujoco_drop__mutmut_31": "the solver's default is never "
+        "read: isolate_mujoco's options always hold the model's own solver (model_file.py reads o.solver)",
     # calibration/params_file.py (a 1/6 sample)
     "hertz_head_drop.calibration.params_file.x_load__mutmut_15": "encoding 'UTF-8' for 'utf-8': Python's codec "
                                                                  "names are case-insensitive",
