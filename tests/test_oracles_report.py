@@ -927,10 +927,12 @@ def test_console_summary_by_hand():
     compression only; hertz_eq1's rows and its median |diff| from the paper's values. Bugs: the
     signed max (0.5 for 2.5), hic15 or a test-mean row in the worst, the median over the test rows,
     the median of signed values."""
-    eng = pd.DataFrame([
-        ("pybullet", PK, "hertz", 0.25), ("pybullet", MC, "hertz", -0.75), ("pybullet", "curve_rms_pct", "hertz", 9.0),
+    eng = pd.DataFrame([       # the worst is the peak for mujoco, the pulse for pybullet, compression for opensim
+        ("pybullet", PK, "hertz", 0.25), ("pybullet", PW, "hertz", -1.25), ("pybullet", MC, "hertz", -0.75),
+        ("pybullet", "curve_rms_pct", "hertz", 9.0),
         ("mujoco", PK, "hertz", -2.5), ("mujoco", PW, "hertz", 1.0), ("mujoco", MC, "hertz", 0.5),
         ("mujoco", "hic15", "hertz", -30.0), ("mujoco", PK, "test (Table 5)", 40.0),
+        ("opensim", MC, "hertz", 0.625), ("opensim", PK, "hertz", -0.125), ("opensim", PW, "hertz", 0.5),
     ], columns=["engine", "metric", "reference_kind", "diff_pct"])
     summ = pd.DataFrame([
         ("hertz_eq1", "paper_model (Table 5)", 1.0), ("hertz_eq1", "paper_model (Table 12, vertex)", -3.0),
@@ -941,7 +943,8 @@ def test_console_summary_by_hand():
     assert summary_table.console_summary(summ, eng) == "\n".join([
         head,
         "mujoco         5     2.500",
-        "pybullet       3     0.750",
+        "opensim        3     0.625",
+        "pybullet       4     1.250",
         "hertz_eq1      4  vs paper model: median |diff| 2.000 %"])
     assert summary_table.console_summary(summ, None) == head + "\nhertz_eq1      4  vs paper model: median |diff| 2.000 %"
 
