@@ -162,6 +162,9 @@ def test_pct_is_a_over_b_minus_one_in_percent():
     # pandas Series in, array out (the table's columns)
     got = reproduce.pct(pd.Series([3.0, 5.0]), pd.Series([2.0, 4.0]))
     np.testing.assert_allclose(got, [50.0, 25.0], rtol=1e-12)
+    # numbers held as objects (a column with a blank) still give floats (bug: the float conversion dropped)
+    got = reproduce.pct(pd.Series([3, 5], dtype=object), pd.Series([2, 4], dtype=object))
+    assert got.dtype == np.float64 and got.tolist() == [50.0, 25.0]
 
 
 # ----------------------------------------------------------------------------- reproduce._rows_from
@@ -360,6 +363,7 @@ def test_reproduction_on_hand_built_tables(fake_rep):
         ("Table 11", "P12M_concrete_20cm", "peak_accel_g"),
         ("Table 12", "neonate_aluminium_30cm", "peak_accel_g")]
     corridor = {k: (None if pd.isna(v) else bool(v)) for k, v in d.in_corridor_gravity.items()}
+    assert all(v is pd.NA for v in d.in_corridor_gravity[d.test_sd.isna()])     # NA, as engine_runs.in_corridor
     assert corridor == {("aprica_steel_base", "peak_accel_g"): None,
                         ("aprica_steel_E_plus25", "pulse_width_ms"): None,
                         ("neonate_aluminium_15cm", "peak_accel_g"): True,
@@ -868,6 +872,8 @@ def test_pasted_urdf_compute_against_the_tests_own_pybullet_loop_and_hertz():
     assert df.urdf_contactDamping_N_s_per_m.tolist() == [0.0] * 4
     K = df.urdf_contactStiffness_N_per_m
     assert K.iloc[1] == K.iloc[2] and K.nunique() == 3 and (K > 0).all()
+    one = pasted_urdf.compute(True, ["9mo"])              # the subjects narrow the quick set
+    assert one.case.tolist() == ["P14M_aluminium_30cm"] and one.urdf_contactStiffness_N_per_m.tolist() == [K.iloc[3]]
     for r in df.itertuples():
         s = registry.scenario(r.case)
         hz = _hertz_with_gravity_and_hic(s.mass_kg, s.stiffness_N_per_m1p5, s.v0_mps)
