@@ -512,6 +512,7 @@ def _dep_eng() -> pd.DataFrame:
         ("P12M_aluminium_15cm", "mujoco", PW, "test (Table 7)", 2.0, True, "P12M/aluminium"),
         ("P03M_aluminium_30cm", "mujoco", PK, "test (Table 6)", 3.0, pd.NA, "P03M/aluminium"),
         ("P15F", "mujoco", PW, "test (Table 8)", 0.5, True, "P15F/aluminium"),  # a subject's name as the case
+        ("another_case", "mujoco", PK, "test (Table 5)", 7.5, pd.NA, "g2"),     # an unknown group, sorted last
         ("neonate_aluminium_15cm", "mujoco", PK, "test (Table 12, vertex)", 77.0, True, "neonate/aluminium"),
         ("P12M_concrete_20cm", "mujoco", PK, "li2013_fe (Table 11)", 78.0, pd.NA, "P12M/concrete"),
         ("P05F_aluminium_30cm", "mujoco", PK, "test (Table 10)", 80.0, pd.NA, "P05F/aluminium"),
@@ -534,7 +535,7 @@ ENGINE_DEP = [("pybullet", "other", PK, -5.0, None, "Table 7"), ("mujoco", "9mo"
               ("mujoco", "9mo", PK, 40.0, None, "Table 9"), ("mujoco", "neonate", PK, 6.0, True, "Table 5"),
               ("mujoco", "neonate", PW, -1.0, False, "Table 5"), ("mujoco", "dummy", PK, 1.0, None, "Table 2"),
               ("mujoco", "5mo", PW, 2.0, True, "Table 7"), ("mujoco", "neonate", PK, 3.0, None, "Table 6"),
-              ("mujoco", "11mo", PW, 0.5, True, "Table 8")]
+              ("mujoco", "11mo", PW, 0.5, True, "Table 8"), ("mujoco", "other", PK, 7.5, None, "Table 5")]
 
 
 def _tuples(dep: pd.DataFrame) -> list:
@@ -597,6 +598,7 @@ def test_at_a_glance_numbers_by_hand():
         ["mujoco", "5mo", "0", "", "", "1", "+2.0", "+2.0", "1 of 1"],
         ["mujoco", "9mo", "2", "-2.5", "-45.0", "0", "", "", "0 of 1"],
         ["mujoco", "11mo", "0", "", "", "1", "+0.5", "+0.5", "1 of 1"],
+        ["mujoco", "other", "1", "+7.5", "+7.5", "0", "", "", "no SD"],
         ["pybullet", "other", "1", "-5.0", "-5.0", "0", "", "", "no SD"]]
     assert "`(2 m)`: this worst is a 2 m drop (Table 9)" in md
     assert list(hz.columns) == ["engine", "N", "median [%]", "worst [%]", "worst case", "calibrations"]
