@@ -1,0 +1,60 @@
+"""Mutation-found gaps in engines/pybullet/user_model.py (issue 27 item 1): capsule, cylinder and box
+heads (the suite's PyBullet heads are spheres). Oracle: the URDF's own numbers, scipy's Rotation for
+the URDF rpy (extrinsic x-y-z), and the drop's contact starting at touchdown (the simulation starts
+with the head's lowest point on the plane, so a wrongly sized shape shows as a late first force)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from tests.helpers import require
+
+require("pybullet")
+
+from hertz_head_drop.engines.pybullet.user_model import isolate_pybullet, simulate_pybullet  # noqa: E402
+
+RPY, XYZ = (0.3, 0.2, 0.1), (0.01, -0.02, 0.03)
+
+
+def _urdf(tmp_path, geometry: str, rpy=RPY, xyz=XYZ):
+    p = tmp_path / "head.urdf"
+    p.write_text(f"""<?xml version="1.0"?><robot name="kid"><link name="head">
+<contact><lateral_friction value="0.5"/><stiffness value="300000.0"/><damping value="10.0"/></contact>
+<inertial><origin xyz="0 0 0"/><mass value="1.5"/><inertia ixx="0.004" ixy="0" ixz="0" iyy="0.004" iyz="0" izz="0.004"/></inertial>
+<collision><origin xyz="{' '.join(map(str, xyz))}" rpy="{' '.join(map(str, rpy))}"/><geometry>{geometry}</geometry></collision>
+</link></robot>""")
+    return p
+
+
+@pytest.mark.parametrize("geometry, kind, dims", [
+    ('<capsule radius="0.05" length="0.12"/>', "capsule", {"radius_m": 0.05, "half_length_m": 0.06}),
+    ('<box size="0.1 0.12 0.14"/>', "box", {"half_extents_m": (0.05, 0.06, 0.07)})])
+def test_the_shape_its_size_pose_and_rotation(tmp_path, geometry, kind, dims):
+    head = isolate_pybullet(_urdf(tmp_path, geometry), body="head")
+    (s,) = head.shapes
+    assert s.kind == kind
+    for k, v in dims.items():
+        assert getattr(s, k) == pytest.approx(v, rel=1e-6)
+    np.testing.assert_allclose(s.pos_m, XYZ, atol=1e-9)
+    np.testing.assert_allclose(s.rot, Rotation.from_euler("xyz", RPY).as_matrix(), atol=1e-6)
+
+
+@pytest.mark.parametrize("geometry", ['<capsule radius="0.05" length="0.12"/>'])
+def test_a_lying_head_meets_the_plane_at_once(tmp_path, geometry):
+    """Axis horizontal (rpy 0 pi/2 0): the drop starts at touchdown, so the contact force is there in
+    the first steps and the head is pushed back up well before it could fall a radius."""
+    head = isolate_pybullet(_urdf(tmp_path, geometry, rpy=(0.0, np.pi / 2, 0.0), xyz=(0, 0, 0)), body="head")
+    tr = simulate_pybullet(head, 0.1, 1e-4, 9.81, 0.02)
+    first = int(np.argmax(tr.a_mps2 > 0))
+    assert tr.a_mps2.max() > 0 and first <= 3
+    assert tr.x_m.max() < 0.01            # a 4-5 cm radius: the compression stays well below it
+    assert tr.info["pybullet_version"] and tr.info["start"] == "touchdown: lowest point on the plane, vz = -v0"
+
+
+def test_a_urdf_cylinder_loads_as_a_mesh_and_is_refused(tmp_path):
+    """PyBullet's URDF loader turns a <cylinder> into a convex mesh (without URDF_USE_IMPLICIT_CYLINDER),
+    so the head is refused as a mesh, in one line naming the type."""
+    from hertz_head_drop.engines.user_model import CheckError
+    with pytest.raises(CheckError, match=r"PyBullet type 5 \(mesh\)"):
+        isolate_pybullet(_urdf(tmp_path, '<cylinder radius="0.04" length="0.1"/>'), body="head")
