@@ -76,8 +76,8 @@ MODULES: dict[str, tuple[tuple[str, ...] | None, tuple[str, ...]]] = {
                                   "x_hertz_peak_g", "x_k_for_peak", "x_hertz_time_at_or_above_ms",
                                   "x_duration_rule_reach", "x_corridor_middle_k"),
                                  ("tests/test_oracles_protocols.py", "tests/test_protocols.py", "tests/test_issue25b.py")),
-    "calibration/paper_model.py": (None, ("tests/test_paper_model.py", "tests/test_claims_paper.py",
-                                          "tests/test_derived_data.py")),
+    # (not test_derived_data.py: it reads data/ by the checkout's path, which a stage does not have)
+    "calibration/paper_model.py": (None, ("tests/test_paper_model.py", "tests/test_claims_paper.py")),
     "calibration/params_file.py": (None, ("tests/test_params_file.py", "tests/test_oracles_params_warnings.py")),
     # the draws and the study's numbers and corridor tests (not the figure nor the report's text)
     "compare/population.py": (("x_draws", "x__test_corridors", "x_study"),
