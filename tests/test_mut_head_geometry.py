@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from hertz_head_drop.engines.head_geometry import (Shape, lowest_point, mat_to_quat, quat_to_mat,
+from hertz_head_drop.engines.head_geometry import (Shape, lowest_point, lowest_point_body, mat_to_quat, quat_to_mat,
                                                    radii_from_curvatures, tilt_deg)
 
 
@@ -97,3 +97,31 @@ def test_mesh_curvature_of_a_sampled_sphere():
     few = lowest_point([Shape("mesh", np.zeros(3), np.eye(3), vertices_m=v[:4])])
     assert all(math.isnan(k) for k in few["principal_curvatures_per_m"])
     assert few["curvature_note"] == "mesh: too few vertices for a quadric fit"
+
+
+@pytest.mark.parametrize("axis", ["x", "y", "z"])
+@pytest.mark.parametrize("angle_deg", [150.0, 179.0, 180.0])
+def test_mat_to_quat_on_every_branch(axis, angle_deg):
+    """Half-turns and near-half-turns about each axis have a negative trace, so each of the three
+    branches on the largest diagonal element is taken; a tilt to a small extra turn about another
+    axis gives the scipy magnitude of the relative rotation, the reference quaternion not unit."""
+    r = Rotation.from_euler(axis, angle_deg, degrees=True) * Rotation.from_euler("xyz", [3.0, -2.0, 1.0], degrees=True)
+    q = mat_to_quat(r.as_matrix())
+    assert abs(float(q @ _wxyz(r))) == pytest.approx(1.0, abs=1e-12)
+    assert np.linalg.norm(q) == pytest.approx(1.0, abs=1e-14)
+    r1 = r * Rotation.from_euler("y" if axis != "y" else "z", 7.0, degrees=True)
+    assert tilt_deg(_wxyz(r1), 3.0 * q) == pytest.approx(7.0, abs=1e-9)
+
+
+def test_a_box_face_down_touches_at_the_face_centre_and_a_capsule_lies_on_a_line():
+    box = Shape(kind="box", pos_m=np.zeros(3), rot=np.eye(3), half_extents_m=(0.05, 0.06, 0.07))
+    p = lowest_point_body([box], np.eye(3))
+    assert p == pytest.approx([0.0, 0.0, -0.07], abs=1e-15)
+    lying = Rotation.from_euler("y", 90, degrees=True).as_matrix()
+    cap = Shape(kind="capsule", pos_m=np.zeros(3), rot=np.eye(3), radius_m=0.04, half_length_m=0.05)
+    rec = lowest_point([cap], lying)
+    assert rec["z_lowest_m"] == pytest.approx(-0.04, abs=1e-15)
+    assert rec["principal_curvatures_per_m"] == pytest.approx([1 / 0.04, 0.0], rel=1e-15)
+    assert rec["principal_radii_m"] == [pytest.approx(0.04, rel=1e-15), math.inf]
+    assert rec["effective_radius_m"] == pytest.approx(0.08, rel=1e-15) and rec["gaussian_radius_m"] == math.inf
+    assert rec["curvature_note"] == "capsule lying: line contact"
