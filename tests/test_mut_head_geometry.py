@@ -125,3 +125,13 @@ def test_a_box_face_down_touches_at_the_face_centre_and_a_capsule_lies_on_a_line
     assert rec["principal_radii_m"] == [pytest.approx(0.04, rel=1e-15), math.inf]
     assert rec["effective_radius_m"] == pytest.approx(0.08, rel=1e-15) and rec["gaussian_radius_m"] == math.inf
     assert rec["curvature_note"] == "capsule lying: line contact"
+
+
+def test_a_box_on_its_edge_is_an_edge_contact():
+    """Turned 45 degrees about x, the box rests on an edge: lowest z = -(b + c)/sqrt(2), infinite
+    curvatures, zero radii, and the note says edge/corner (a face down says face)."""
+    box = Shape(kind="box", pos_m=np.zeros(3), rot=np.eye(3), half_extents_m=(0.05, 0.06, 0.07))
+    rec = lowest_point([box], Rotation.from_euler("x", 45, degrees=True).as_matrix())
+    assert rec["z_lowest_m"] == pytest.approx(-(0.06 + 0.07) / math.sqrt(2), rel=1e-14)
+    assert rec["curvature_note"] == "box edge/corner" and rec["principal_curvatures_per_m"] == [math.inf, math.inf]
+    assert lowest_point([box])["curvature_note"] == "box face"

@@ -79,6 +79,20 @@ EXTENDED = {
     # engines/mujoco/isolate.py (a 1/20 sample, 2026-12-18)
     "hertz_head_drop.engines.mujoco.isolate.x_build_mujoco_drop__mutmut_31": "the solver's default is never "
         "read: isolate_mujoco's options always hold the model's own solver (model_file.py reads o.solver)",
+    # engines/head_geometry.py (a 1/8 sample, 2026-12-18)
+    **{"hertz_head_drop.engines.head_geometry." + n: "asarray without dtype=float (or dtype None, numpy's float default): shape sizes, "
+       "positions and rotations are float arrays already" for n in ("x__shape_lowest__mutmut_25",
+       "x__shape_lowest__mutmut_4", "x_lowest_point_body__mutmut_43", "x_lowest_point_body__mutmut_72",
+       "x_mat_to_quat__mutmut_5")},
+    "hertz_head_drop.engines.head_geometry.x_mat_to_quat__mutmut_144": "q * |q| for q / |q|: the branch's q is unit already (Shepperd's "
+        "formulas), so both differ by rounding only (test_mut_head_geometry checks |q| = 1 to 1e-14)",
+    "hertz_head_drop.engines.head_geometry.x__mesh_curvature__mutmut_31": "z + z0 for z - z0: a constant added to every height, which the "
+        "quadric's constant column absorbs; the curvatures (coefficients 3-5) are unchanged",
+    "hertz_head_drop.engines.head_geometry.x__mesh_curvature__mutmut_53": "lstsq without rcond=None: numpy 2's default is rcond=None",
+    "hertz_head_drop.engines.head_geometry.x_lowest_point__mutmut_46": "'or True' on min(k1, k2) < 0 inside the branch min(k1, k2) < -FLAT_TOL: "
+        "already true there",
+    "hertz_head_drop.engines.head_geometry.x_lowest_point__mutmut_75": "the inf-curvature case dropped: 1 / inf is 0.0 in Python, the same radius",
+    "hertz_head_drop.engines.head_geometry.x_radii_from_curvatures__mutmut_27": "the inf case dropped: 1 / sqrt(inf) is 0.0 in Python, the same radius",
     # calibration/params_file.py (a 1/6 sample)
     "hertz_head_drop.calibration.params_file.x_load__mutmut_15": "encoding 'UTF-8' for 'utf-8': Python's codec "
                                                                  "names are case-insensitive",
