@@ -44,3 +44,30 @@ def test_the_drop_model_defaults_to_newton_and_names_the_head_body(head):
     model, _ = build_mujoco_drop(head, 1e-4, 9.81)
     assert model.opt.solver == mujoco.mjtSolver.mjSOL_NEWTON
     assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "head") == 1
+
+
+LIGHT = """<mujoco><worldbody><geom name="floor" type="plane" size="1 1 .1"/>
+<body name="skull" pos="0 0 0.3"><freejoint/>
+<inertial pos="0.01 0 0" mass="0.5" diaginertia="0.001 0.002 0.003"/>
+<geom name="s" type="sphere" size="0.05" density="1050"/></body></worldbody></mujoco>"""
+
+
+def test_a_light_heads_given_mass_scales_its_own_inertia(tmp_path):
+    """A 0.5 kg head (below 1 kg) with an explicit <inertial>: mass_kg=1.0 doubles the model's own
+    inertia and keeps its COM (not the sphere's uniform-density inertia at its centre)."""
+    p = tmp_path / "light.xml"
+    p.write_text(LIGHT)
+    head = isolate_mujoco(p, body="skull", mass_kg=1.0)
+    assert head.mass_kg == 1.0
+    assert sorted(head.inertia_diag.tolist()) == pytest.approx([0.002, 0.004, 0.006], rel=1e-9)
+    assert head.ipos.tolist() == pytest.approx([0.01, 0.0, 0.0], abs=1e-12)
+
+
+def test_a_geoms_density_mass_near_its_light_bodys_is_not_flagged(tmp_path):
+    """geom=s alone: 1050 kg/m^3 x 4/3 pi 0.05^3 = 0.550 kg against its 0.5 kg body, a ratio of 1.1:
+    no implausible-mass note (the ratio is to the body's mass, whatever its size)."""
+    p = tmp_path / "light.xml"
+    p.write_text(LIGHT)
+    head = isolate_mujoco(p, geom="s")
+    assert head.mass_kg == pytest.approx(1050 * 4 / 3 * math.pi * 0.05 ** 3, rel=1e-9)
+    assert not any("implausible head mass" in n for n in head.notes)
