@@ -288,3 +288,13 @@ def test_damped_pybullet_record_re_derived_from_its_primary_fields(damped_export
     assert doc["meets_target"] == {"met": met, "tol_pct": 2.0, "worst_err_pct": worst, "restitution_tol": 0.02,
                                    "worst_restitution_err": worst_e}
     assert doc["converged"] == met == rs["converged"]
+
+
+@pytest.mark.parametrize("mode", ["per_speed", "constant"])
+def test_damped_pybullet_message_and_urdf_name(damped_exports, mode):
+    """The record's message names the law a linear spring-damper cannot follow, and the URDF's robot
+    is the head's (a mutation survivor of export_damped: the name and the message were unchecked)."""
+    import xml.etree.ElementTree as ET
+    doc, urdf = damped_exports[mode]
+    assert doc["message"].endswith("; a linear spring-damper cannot follow k x^1.5 (1 + alpha xdot)")
+    assert ET.fromstring(urdf.read_text().split("\n", 1)[1]).get("name") == f"{doc['subject']}_head"
