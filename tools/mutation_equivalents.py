@@ -93,6 +93,9 @@ EXTENDED = {
         "already true there",
     "hertz_head_drop.engines.head_geometry.x_lowest_point__mutmut_75": "the inf-curvature case dropped: 1 / inf is 0.0 in Python, the same radius",
     "hertz_head_drop.engines.head_geometry.x_radii_from_curvatures__mutmut_27": "the inf case dropped: 1 / sqrt(inf) is 0.0 in Python, the same radius",
+    # engines/pybullet/export_damped.py (a 1/20 sample, 2026-12-18)
+    "hertz_head_drop.engines.pybullet.export_damped.x_export_damped__mutmut_1": "the alpha_mode default is "
+        "never read: its one caller (export.py) always passes the export's own alpha_mode",
     # engines/opensim/export.py (a 1/20 sample, 2026-12-18)
     "hertz_head_drop.engines.opensim.export.x_write_osim__mutmut_49": "the no-declaration branch's text: "
         "OpenSim's printed model always starts with its <?xml declaration, so the branch is never taken",
