@@ -244,11 +244,15 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None,
             from mutation_stage import selection
         names = timeouts(stage) if timeouts_limit_s else [s.split()[0] for s in module_counts(stage)[1]]
         src = json.loads((stage / "selection.json").read_text())["source"]
-        tests = tests or selection(src.removeprefix("hertz_head_drop/"))["tests"]   # test_mut_ files added since
-        root = Path(__file__).resolve().parents[1]
-        for t in tests:     # tests written after the run for its survivors: the checkout's current files
-            if (root / t).exists():
-                shutil.copy2(root / t, stage / "mutants" / t)
+        if timeouts_limit_s:    # mutmut's own verdict without its CPU limit: the stage's tests as mutmut ran them
+            tests = tests or [t for t in json.loads((stage / "selection.json").read_text())["tests"]
+                              if (stage / "mutants" / t).exists()]
+        else:
+            tests = tests or selection(src.removeprefix("hertz_head_drop/"))["tests"]   # test_mut_ files added since
+            root = Path(__file__).resolve().parents[1]
+            for t in tests:     # tests written after the run for its survivors: the checkout's current files
+                if (root / t).exists():
+                    shutil.copy2(root / t, stage / "mutants" / t)
     else:
         names = _survivors(stage, offset)
     _baseline(stage, tests, env)
