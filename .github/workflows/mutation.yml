@@ -1,6 +1,7 @@
 # Mutation testing of a sample of the extended set (issue 27), manual or weekly. Not part of .ci/run
-# (which CI runs on every change and must stay within 90 minutes): a whole extended run takes about
-# an hour on 2 cores (docs/development.md, "Mutation score"). The job fails when a sampled module's
+# (which CI runs on every change and must stay within 90 minutes): a whole extended run takes hours
+# on 2 cores, the 2026-12-18 sample of its 30 modules about 85 min of mutmut at rates 1/2-1/20
+# (docs/development.md, "Mutation score"). The job fails when a sampled module's
 # score over its non-equivalent mutants is under 90 %, or when mutmut itself fails.
 name: mutation-sample
 on:
@@ -17,7 +18,7 @@ on:
 jobs:
   mutation-sample:
     runs-on: ubuntu-latest
-    timeout-minutes: 120
+    timeout-minutes: 180
     env:
       MPLBACKEND: Agg
       HHD_REQUIRE_ENGINES: mujoco,pybullet
