@@ -97,3 +97,47 @@ def assert_same_drop(got, want, label: str = "") -> None:
     a, b = metrics(got), metrics(want)
     for q in ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "peak_force_N"):
         assert a[q] == pytest.approx(b[q], rel=1e-9), (label, q)
+
+
+def pybullet_sphere_steps(m: float, R: float, v0: float, dt: float, K: float | None = None, C: float = 0.0,
+                          urdf=None, schedule=None, k: float | None = None, g: float = 9.81):
+    """The tests' own PyBullet drop of a sphere (or of the head in ``urdf``) on a rigid plane, stepped
+    by the test from touchdown (centre at z = R) moving down at ``v0`` (m/s) until the head is 0.1 mm
+    clear of the plane: (t s, x = R - z m, a = dvz/dt + g m/s^2) per step, the first sample t = 0.
+    Without ``urdf`` the sphere gets contactStiffness ``K`` (or ``schedule(x, u, dt, m, k)`` per step)
+    and contactDamping ``C``; restitution and body damping 0 (used by test_claims_engines.pb_drop and
+    test_oracles_report)."""
+    import numpy as np
+    p = require("pybullet")
+    cid = p.connect(p.DIRECT)
+    try:
+        p.setGravity(0, 0, -g, physicsClientId=cid)
+        p.setPhysicsEngineParameter(fixedTimeStep=dt, numSubSteps=0, contactSlop=0.0, physicsClientId=cid)
+        plane = p.createMultiBody(0, p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid), physicsClientId=cid)
+        p.changeDynamics(plane, -1, contactStiffness=1e30, contactDamping=0.0, physicsClientId=cid)
+        if urdf:
+            head = p.loadURDF(str(urdf), [0, 0, R], flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
+            p.changeDynamics(head, -1, linearDamping=0.0, angularDamping=0.0, restitution=0.0, physicsClientId=cid)
+        else:
+            head = p.createMultiBody(m, p.createCollisionShape(p.GEOM_SPHERE, radius=R, physicsClientId=cid),
+                                     basePosition=[0, 0, R], physicsClientId=cid)
+            p.changeDynamics(head, -1, contactStiffness=K or 1.0, contactDamping=C, linearDamping=0.0,
+                             angularDamping=0.0, restitution=0.0, physicsClientId=cid)
+        p.resetBaseVelocity(head, [0, 0, -v0], [0, 0, 0], physicsClientId=cid)
+        ts, xs, acc, vz_prev = [0.0], [0.0], [0.0], -v0
+        for n in range(1, 20000):
+            if schedule:
+                p.changeDynamics(head, -1, contactStiffness=schedule(xs[-1], -vz_prev, dt, m, k), contactDamping=0.0,
+                                 physicsClientId=cid)
+            p.stepSimulation(physicsClientId=cid)
+            z = p.getBasePositionAndOrientation(head, physicsClientId=cid)[0][2]
+            vz = p.getBaseVelocity(head, physicsClientId=cid)[0][2]
+            ts.append(n * dt)
+            xs.append(R - z)
+            acc.append((vz - vz_prev) / dt + g)
+            vz_prev = vz
+            if xs[-1] < -1e-4:
+                break
+    finally:
+        p.disconnect(cid)
+    return np.array(ts), np.array(xs), np.array(acc)

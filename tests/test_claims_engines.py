@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from tests.helpers import require
+from tests.helpers import pybullet_sphere_steps, require
 
 mujoco = require("mujoco")
 p = require("pybullet")
@@ -198,45 +198,12 @@ def test_exported_single_height_class_within_1pct(tmp_path):
 
 # ------------------------------------------------------------------------------ PyBullet
 def pb_drop(m, R, h, dt, K=None, C=0.0, urdf=None, schedule=None, k=None):
-    """A PyBullet drop stepped by the test: rigid plane, sphere at touchdown moving down at v0;
-    the acceleration is -dv/dt of the base velocity per step, gravity removed."""
-    cid = p.connect(p.DIRECT)
-    try:
-        p.setGravity(0, 0, -G, physicsClientId=cid)
-        p.setPhysicsEngineParameter(fixedTimeStep=dt, numSubSteps=0, contactSlop=0.0, physicsClientId=cid)
-        plane = p.createMultiBody(0, p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid), physicsClientId=cid)
-        p.changeDynamics(plane, -1, contactStiffness=1e30, contactDamping=0.0, physicsClientId=cid)
-        if urdf:
-            head = p.loadURDF(str(urdf), [0, 0, R], flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
-            p.changeDynamics(head, -1, linearDamping=0.0, angularDamping=0.0, restitution=0.0, physicsClientId=cid)
-        else:
-            head = p.createMultiBody(m, p.createCollisionShape(p.GEOM_SPHERE, radius=R, physicsClientId=cid),
-                                     basePosition=[0, 0, R], physicsClientId=cid)
-            p.changeDynamics(head, -1, contactStiffness=K or 1.0, contactDamping=C, linearDamping=0.0,
-                             angularDamping=0.0, restitution=0.0, physicsClientId=cid)
-        v0 = math.sqrt(2 * G * h)
-        p.resetBaseVelocity(head, [0, 0, -v0], [0, 0, 0], physicsClientId=cid)
-        ts, xs, Fs = [0.0], [0.0], [0.0]
-        vz_prev = -v0
-        for n in range(1, 20000):
-            if schedule:
-                x, u = xs[-1], -vz_prev
-                p.changeDynamics(head, -1, contactStiffness=schedule(x, u, dt, m, k), contactDamping=0.0,
-                                 physicsClientId=cid)
-            p.stepSimulation(physicsClientId=cid)
-            z = p.getBasePositionAndOrientation(head, physicsClientId=cid)[0][2]
-            vz = p.getBaseVelocity(head, physicsClientId=cid)[0][2]
-            ts.append(n * dt)
-            xs.append(R - z)
-            Fs.append(m * ((vz - vz_prev) / dt + G))
-            vz_prev = vz
-            if xs[-1] < -1e-4:
-                break
-        t, x, F = np.array(ts), np.array(xs), np.array(Fs)
-        t, x = np.concatenate([[-dt], t]), np.concatenate([[-v0 * dt], x])
-        return _measure(t, x, np.concatenate([[0.0], F]), m)
-    finally:
-        p.disconnect(cid)
+    """A PyBullet drop stepped by the test (tests.helpers.pybullet_sphere_steps): rigid plane, sphere
+    at touchdown moving down at v0; the acceleration is -dv/dt of the base velocity per step, gravity removed."""
+    v0 = math.sqrt(2 * G * h)
+    t, x, a = pybullet_sphere_steps(m, R, v0, dt, K, C, urdf, schedule, k, g=G)
+    t, x = np.concatenate([[-dt], t]), np.concatenate([[-v0 * dt], x])
+    return _measure(t, x, np.concatenate([[0.0], m * a]), m)
 
 
 def _textbook_schedule(x, u, dt, m, k, g=G):

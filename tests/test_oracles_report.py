@@ -30,7 +30,7 @@ from hertz_head_drop.compare import engine_runs, reproduce
 from hertz_head_drop.compare.sections import (engines_vs_hertz, gravity_during_contact, pasted_urdf,
                                                summary_table, untuned_defaults)
 from hertz_head_drop.scenes import registry
-from tests.helpers import hertz_pulse_ode, require
+from tests.helpers import hertz_pulse_ode, pybullet_sphere_steps, require
 
 G = 9.81                  # m/s^2, the paper's g (Eq. 4): drop speed and the unit "g"
 APRICA_HEIGHT_M = 0.376   # Methods 2 / Table 2: the dummy's drop height
@@ -828,32 +828,8 @@ def _pybullet_drop(m, R, v0, dt, K) -> dict:
     """The test's own PyBullet drop of a sphere with one constant contactStiffness K (contactDamping 0,
     restitution 0), stepped from touchdown at v0: peak of -dv/dt + g (g), pulse to the interpolated
     x = 0 crossing, max penetration, HIC15 over the per-step accelerations."""
-    p = require("pybullet")
-    cid = p.connect(p.DIRECT)
-    try:
-        p.setGravity(0, 0, -G, physicsClientId=cid)
-        p.setPhysicsEngineParameter(fixedTimeStep=dt, numSubSteps=0, contactSlop=0.0, physicsClientId=cid)
-        plane = p.createMultiBody(0, p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid), physicsClientId=cid)
-        p.changeDynamics(plane, -1, contactStiffness=1e30, contactDamping=0.0, physicsClientId=cid)
-        head = p.createMultiBody(m, p.createCollisionShape(p.GEOM_SPHERE, radius=R, physicsClientId=cid),
-                                 basePosition=[0, 0, R], physicsClientId=cid)
-        p.changeDynamics(head, -1, contactStiffness=K, contactDamping=0.0, linearDamping=0.0, angularDamping=0.0,
-                         restitution=0.0, physicsClientId=cid)
-        p.resetBaseVelocity(head, [0, 0, -v0], [0, 0, 0], physicsClientId=cid)
-        ts, xs, acc, v_prev = [0.0], [0.0], [0.0], -v0
-        for n in range(1, 20000):
-            p.stepSimulation(physicsClientId=cid)
-            z = p.getBasePositionAndOrientation(head, physicsClientId=cid)[0][2]
-            vz = p.getBaseVelocity(head, physicsClientId=cid)[0][2]
-            ts.append(n * dt)
-            xs.append(R - z)
-            acc.append(((vz - v_prev) / dt + G) / G)
-            v_prev = vz
-            if xs[-1] < -1e-4:
-                break
-    finally:
-        p.disconnect(cid)
-    t, x, a = np.array(ts), np.array(xs), np.array(acc)
+    t, x, a = pybullet_sphere_steps(m, R, v0, dt, K, g=G)
+    a = a / G
     i1 = int(np.flatnonzero(x > 0)[-1])
     t_out = t[i1] + dt * x[i1] / (x[i1] - x[i1 + 1])
     return {"peak_accel_g": float(a.max()), "pulse_width_ms": t_out * 1e3, "max_compression_mm": float(x.max()) * 1e3,
