@@ -39,3 +39,15 @@ def test_a_given_damping_is_in_the_speed_law_rows(damped_c):
     assert doc["surface"] == "aluminium"
     assert doc["plane"] == {"contactStiffness": pe.PLANE_STIFFNESS, "contactDamping": 0.0, "lateralFriction": 1.0}
     assert doc["engine_parameters"]["contactDamping"] == 40.0 and doc["restitution"] is None
+
+
+def test_restitution_one_is_the_elastic_export(tmp_path, damped_c):
+    """export(restitution=1.0) is the elastic export, as the command's --restitution 1 (before: it tried
+    to solve contactDamping for e = 1 and raised a ValueError, since PyBullet's numerical damping
+    alone gives e < 1 at C = 0)."""
+    one, none = tmp_path / "one", tmp_path / "none"
+    pe.export("neonate", 1e-4, HEIGHTS, one, max_evaluations=10, restitution=1.0)
+    pe.export("neonate", 1e-4, HEIGHTS, none, max_evaluations=10)
+    a, b = (json.loads((d / "neonate_pybullet.json").read_text()) for d in (one, none))
+    assert a["restitution"] is None and a["engine_parameters"] == b["engine_parameters"]
+    assert a["achieved"] == b["achieved"] and a["stiffness_law"] == b["stiffness_law"]

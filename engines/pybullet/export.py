@@ -20,8 +20,9 @@ The texts of the URDF and the snippet are in :mod:`.files`; the damped export (a
 below 1) in :mod:`.export_damped`.
 
 Keyword options: ``surface`` ("aluminium"), ``contact_damping`` (fixed C, default 0),
-``restitution`` (target coefficient of restitution: K and C are then fitted together to the
-Hunt–Crossley reference, alpha by ``damping_formula``, see :mod:`.export_damped`),
+``restitution`` (target coefficient of restitution below 1: K and C are then fitted together to the
+Hunt–Crossley reference, alpha by ``damping_formula``, see :mod:`.export_damped`; 1 is the elastic
+export, as ``--restitution 1``),
 ``lateral_friction`` (0.5), ``max_evaluations`` (25), ``force`` (False: refuse to replace
 existing files), ``argv`` (the command line recorded in the provenance).
 
@@ -40,7 +41,6 @@ from typing import Any, Sequence
 from hertz_head_drop.engines.pybullet import fit as pf
 from hertz_head_drop.engines.pybullet.drop import PLANE_STIFFNESS, PybulletEngine, pybullet_version
 from hertz_head_drop.engines.pybullet.files import _status_text, snippet_text, urdf_text
-from hertz_head_drop.engines.pybullet.restitution import damping_for_restitution
 from hertz_head_drop.engines.pybullet.speed_law import stiffness_for_speed, stiffness_law
 from hertz_head_drop.scenes import registry
 from hertz_head_drop.io import provenance, provenance_line, write_text
@@ -81,18 +81,6 @@ def _paths(out_dir: Path, s0: DropScene) -> tuple[str, Path, Path, Path]:
     """(stem, URDF, JSON, snippet) of the export of ``s0``'s head and surface."""
     stem = f"{s0.head.name}_pybullet" + ("" if s0.surface.name == "aluminium" else f"_{s0.surface.name}")
     return stem, out_dir / f"{stem}_head.urdf", out_dir / f"{stem}.json", out_dir / f"{stem}_snippet.py"
-
-
-def _restitution_damping(subject, heights, timestep_s, K, o) -> tuple[float, dict | None]:
-    """contactDamping for restitution 1 asked explicitly (:func:`restitution.damping_for_restitution`
-    at the first height), or the given C."""
-    if o["restitution"] is None:
-        return o["contact_damping"], None
-    rc = damping_for_restitution(subject, heights[0], timestep_s, float(o["restitution"]),
-                                 contact_stiffness=K, surface=o["surface"])
-    return rc.params["contactDamping"], {"target": float(o["restitution"]), "achieved": rc.extra["achieved_restitution"],
-                                         "converged": rc.converged, "damping_effect_pct": rc.extra["damping_effect_pct"],
-                                         "simulations": rc.simulations}
 
 
 def _speed_law(subject, heights, scenes, timestep_s, criterion, C, surface):
@@ -143,7 +131,10 @@ def export(subject: str | DropScene, timestep_s: float, heights_m: Sequence[floa
     cal = pf.calibrate(subject, heights, timestep_s, criterion, o["contact_damping"], o["lateral_friction"],
                        max_evaluations=o["max_evaluations"], surface=s0.surface.name)
     K = cal.params["contactStiffness"]
-    C, restitution_info = _restitution_damping(subject, heights, timestep_s, K, {**o, "surface": s0.surface.name})
+    # restitution 1 is the elastic export, as the command's --restitution 1: a contactDamping cannot
+    # cancel PyBullet's own numerical damping (e = 0.969 at C = 0, 9mo, dt 1e-4), so solving C for e = 1
+    # only ever raised
+    C, restitution_info = o["contact_damping"], None
     # errors of the exported parameters at every height
     achieved = [{k: r[k] for k in ("height_m",) + _ERR}
                 for r in pf.evaluate_params(subject, heights, timestep_s, K, C, surface=s0.surface.name)]
