@@ -4,15 +4,18 @@ the URDF rpy (extrinsic x-y-z), and the drop's contact starting at touchdown (th
 with the head's lowest point on the plane, so a wrongly sized shape shows as a late first force)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from tests.helpers import require
+from tests.helpers import pybullet_sphere_steps, require
 
 require("pybullet")
 
-from hertz_head_drop.engines.pybullet.user_model import isolate_pybullet, simulate_pybullet  # noqa: E402
+from hertz_head_drop.engines.pybullet.user_model import apply_pybullet, isolate_pybullet, simulate_pybullet  # noqa: E402
+from hertz_head_drop.engines.user_model import CheckError  # noqa: E402
 
 RPY, XYZ = (0.3, 0.2, 0.1), (0.01, -0.02, 0.03)
 
@@ -55,6 +58,36 @@ def test_a_lying_head_meets_the_plane_at_once(tmp_path, geometry):
 def test_a_urdf_cylinder_loads_as_a_mesh_and_is_refused(tmp_path):
     """PyBullet's URDF loader turns a <cylinder> into a convex mesh (without URDF_USE_IMPLICIT_CYLINDER),
     so the head is refused as a mesh, in one line naming the type."""
-    from hertz_head_drop.engines.user_model import CheckError
     with pytest.raises(CheckError, match=r"PyBullet type 5 \(mesh\)"):
         isolate_pybullet(_urdf(tmp_path, '<cylinder radius="0.04" length="0.1"/>'), body="head")
+
+
+# the isolated drop against the tests' own PyBullet loop (contactSlop 0, restitution 0, the same start)
+URDF = """<?xml version="1.0"?><robot name="kid"><link name="head">
+<contact><lateral_friction value="0.5"/><stiffness value="300000.0"/><damping value="0.0"/></contact>
+<inertial><origin xyz="0 0 0"/><mass value="1.5"/><inertia ixx="0.004" ixy="0" ixz="0" iyy="0.004" iyz="0" izz="0.004"/></inertial>
+<collision><geometry><sphere radius="0.06"/></geometry></collision></link></robot>"""
+
+
+def test_the_isolated_drop_is_the_tests_own_pybullet_loop(tmp_path):
+    p = tmp_path / "h.urdf"
+    p.write_text(URDF)
+    head = isolate_pybullet(p, body="head")
+    tr = simulate_pybullet(head, 0.3, 1e-4, 9.81, 0.05)
+    t, x, a = pybullet_sphere_steps(1.5, 0.06, math.sqrt(2 * 9.81 * 0.3), 1e-4, K=300000.0)
+    assert tr.x_m.max() == pytest.approx(x.max(), rel=1e-12)
+    assert tr.a_mps2.max() == pytest.approx(a.max(), rel=1e-12)
+    assert tr.info["rebounded"] and tr.x_m[-1] < 0          # the trajectory runs past the separation
+    n = int(np.argmax(x < 0)) if (x[1:] < 0).any() else len(x)
+    assert tr.x_m[:n] == pytest.approx(x[:n], abs=1e-12)
+
+
+def test_a_patched_file_that_is_not_xml_is_named(tmp_path):
+    p = tmp_path / "h.urdf"
+    p.write_text(URDF)
+    head = isolate_pybullet(p, body="head")
+    p.write_text("<robot")                                 # the file changed after it was isolated
+    with pytest.raises(CheckError) as e:
+        apply_pybullet(head, {"engine_parameters": {"contactStiffness": 1.0e5, "contactDamping": 0.0},
+                              "mass_kg": 1.5, "speed_law": None}, tmp_path / "out.urdf", [0.3])
+    assert str(e.value).startswith("check_model: could not parse h.urdf as XML: ")
