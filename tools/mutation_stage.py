@@ -124,7 +124,7 @@ MODULES: dict[str, tuple[tuple[str, ...] | None, tuple[str, ...]]] = {
                                         "tests/test_damped_patches.py",
                                         "tests/test_model_families.py", "tests/test_pybullet_head_contact.py",
                                         "tests/test_check_model.py")),
-    "engines/pybullet/export.py": (("x__engine_settings", "x__restitution_damping", "x__speed_law", "x__record",
+    "engines/pybullet/export.py": (("x__engine_settings", "x__speed_law", "x__record",
                                     "x__tail"),
                                    ("tests/test_oracles_export_records.py", "tests/test_pybullet.py",
                                     "tests/test_calibration_records.py", "tests/test_pybullet_scene_template.py",
