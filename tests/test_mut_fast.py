@@ -53,3 +53,23 @@ def test_fallback_at_another_gravity_and_window_against_the_ode(g, window_s):
     n = int(round(2 * ode["tpk"] / (window_s / 1200))) + 1
     fine = _pulse(m, k, v0, g, n)
     assert fast["hic15"] == pytest.approx(_hic_brute(fine["t"], fine["a_g"], window_s), rel=4e-4)
+
+
+@pytest.mark.parametrize("arg, name", [(0, "mass_kg"), (1, "stiffness_N_per_m1p5"), (2, "v0_mps")])
+def test_each_bad_input_is_named_with_its_first_three_values(arg, name):
+    """The message names the input and lists its first three bad values (0 is bad: > 0 is required),
+    words and values written here (mutation survivors of the 2026-12-18 timeout re-run)."""
+    args = [np.full(5, 1.0), np.full(5, 1e5), np.full(5, 2.0)]
+    args[arg] = np.array([1.0, 0.0, -2.0, np.inf, -3.0])
+    with pytest.raises(ValueError) as e:
+        hertz_metrics(*args, 9.81)
+    assert str(e.value) == f"hertz fast: {name} must be finite and > 0, got [0.0, -2.0, inf]; fix the input"
+
+
+def test_a_bad_gravity_lists_its_first_three_bad_values():
+    """g >= 0 is allowed (0 is Eq. 1); negative and non-finite values are listed, three at most."""
+    g = np.array([0.0, 0.5, -1.0, np.nan, -2.0, -3.0])
+    with pytest.raises(ValueError) as e:
+        hertz_metrics(1.0, 1e5, 2.0, g)
+    assert str(e.value) == "hertz fast: gravity_mps2 must be finite and >= 0, got [-1.0, nan, -2.0]"
+    assert np.all(np.isfinite(hertz_metrics(1.0, 1e5, 2.0, np.array([0.0, 0.5]))["hic15"]))
