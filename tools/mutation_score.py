@@ -233,7 +233,6 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None,
     stopped after that many seconds of wall time: "timeout" then, a hang or a slowdown the tests show;
     "survived" when the tests pass) against the checkout's current tests; results in recheck.json."""
     import os
-    import subprocess
     path = stage / "recheck.json"
     done = json.loads(path.read_text()) if path.exists() else {}
     env = dict(os.environ, MPLBACKEND="Agg")
@@ -256,18 +255,14 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None,
     else:
         names = _survivors(stage, offset)
     _baseline(stage, tests, env)
-    if timeouts_limit_s:
-        return _recheck_timeouts(stage, [k for k in names if not (only and only not in k)], tests, done, path,
-                                 timeouts_limit_s, env)
-    if one_process:
-        return _recheck_here(stage, [k for k in names if not (only and only not in k)], tests, done, path)
+    names = [k for k in names if not (only and only not in k)]
+    if one_process and not timeouts_limit_s:
+        return _recheck_here(stage, names, tests, done, path)
     for k in names:
-        if (only and only not in k) or k in done:
+        if k in done:
             continue
-        r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
-                            *tests], cwd=stage / "mutants", env=dict(env, MUTANT_UNDER_TEST=k),
-                           capture_output=True, text=True)
-        done[k] = "killed" if r.returncode == 1 else ("survived" if r.returncode == 0 else f"exit {r.returncode}")
+        r = _pytest_in_stage(stage, tests, env, k, timeouts_limit_s)
+        done[k] = "timeout" if r is None else _verdict(r.returncode)
         print(done[k], k, flush=True)
         tmp = path.with_suffix(".tmp")
         tmp.write_text(json.dumps(done, indent=1, sort_keys=True))
@@ -275,34 +270,31 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None,
     return done
 
 
+def _pytest_in_stage(stage: Path, tests: list[str], env: dict, mutant: str, limit_s: float | None = None):
+    """pytest on ``tests`` in a fresh process in the stage with ``mutant`` active ("" for none): the
+    CompletedProcess, or None when it ran past ``limit_s`` seconds of wall time."""
+    import subprocess
+    try:
+        return subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
+                               *tests], cwd=stage / "mutants", env=dict(env, MUTANT_UNDER_TEST=mutant),
+                              capture_output=True, text=True, timeout=limit_s)
+    except subprocess.TimeoutExpired:
+        return None
+
+
+def _verdict(rc: int) -> str:
+    return "killed" if rc == 1 else ("survived" if rc == 0 else f"exit {rc}")
+
+
 def _baseline(stage: Path, tests: list[str], env: dict) -> None:
     """The tests must pass on the stage's unmutated code (MUTANT_UNDER_TEST empty), or every "killed"
     would be the tests' own failure: a test written for a fix made after the stage was copied fails
     there (found 2026-12-18: 27 OpenSim mutants "killed" by a PyBullet test of a later fix)."""
-    import subprocess
-    r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", *tests],
-                       cwd=stage / "mutants", env=dict(env, MUTANT_UNDER_TEST=""), capture_output=True, text=True)
+    r = _pytest_in_stage(stage, tests, env, "")
     if r.returncode != 0:
         last = (r.stdout.strip().splitlines() or ["?"])[-1]
         raise SystemExit(f"mutation_score: the tests fail on the stage's unmutated code ({last}); re-stage the "
                          f"module or pass --tests that hold for it")
-
-
-def _recheck_timeouts(stage: Path, names, tests, done: dict, path: Path, limit_s: float, env: dict) -> dict:
-    import subprocess
-    for k in names:
-        if k in done:
-            continue
-        try:
-            r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
-                                *tests], cwd=stage / "mutants", env=dict(env, MUTANT_UNDER_TEST=k),
-                               capture_output=True, text=True, timeout=limit_s)
-            done[k] = "killed" if r.returncode == 1 else ("survived" if r.returncode == 0 else f"exit {r.returncode}")
-        except subprocess.TimeoutExpired:
-            done[k] = "timeout"
-        print(done[k], k, flush=True)
-        path.write_text(json.dumps(done, indent=1, sort_keys=True))
-    return done
 
 
 def _recheck_here(stage: Path, names: list[str], tests: list[str], done: dict, path: Path) -> dict:
@@ -322,7 +314,7 @@ def _recheck_here(stage: Path, names: list[str], tests: list[str], done: dict, p
             # pythonpath: the stage's mutated package first (pytest puts it on the path, not this code)
             rc = pytest.main(["-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", "-o",
                               f"pythonpath={stage / 'mutants'}", *tests])
-        done[k] = "killed" if rc == 1 else ("survived" if rc == 0 else f"exit {rc}")
+        done[k] = _verdict(rc)
         print(done[k], k, flush=True)
         path.write_text(json.dumps(done, indent=1, sort_keys=True))
     return done
