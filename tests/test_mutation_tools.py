@@ -105,3 +105,19 @@ def test_the_stage_drops_cache_decorators_only():
            "    @functools.cache\n    def g(self):\n        return 1\n@property\ndef h():\n    pass\n")
     assert uncached(src) == ("from functools import lru_cache\ndef f(x):\n    return x\n\n"
                              "    def g(self):\n        return 1\n@property\ndef h():\n    pass\n")
+
+
+def test_a_moved_equivalent_stays_in_its_own_engines_package():
+    """PyBullet's ``tuned`` and ``calibrate`` moved out of pybullet/fit.py; MuJoCo's fit defines
+    functions of the same names. Each reason must follow its function into its own package."""
+    P, J = "hertz_head_drop.engines.pybullet.", "hertz_head_drop.engines.mujoco."
+    out, stale = ms._moved({P + "fit.x_tuned__mutmut_39": "a PyBullet reason for tune.tuned",
+                            P + "fit.x_calibrate__mutmut_155": "a PyBullet reason for fit.calibrate",
+                            J + "fit.x_tuned__mutmut_26": "a MuJoCo reason for fit.tuned",
+                            P + "fit.x_damping_for_restitution__mutmut_95": "moved to restitution.py"})
+    assert out == {P + "tune.x_tuned__mutmut_39": "a PyBullet reason for tune.tuned",
+                   P + "fit.x_calibrate__mutmut_155": "a PyBullet reason for fit.calibrate",
+                   J + "fit.x_tuned__mutmut_26": "a MuJoCo reason for fit.tuned",
+                   P + "restitution.x_damping_for_restitution__mutmut_95": "moved to restitution.py"}
+    assert stale == []
+    assert not any(k.startswith(J) and "PyBullet" in why for k, why in ms.EQUIVALENT.items())

@@ -134,29 +134,34 @@ def _moved(equivalent: dict[str, str]) -> tuple[dict[str, str], list[str]]:
     function today (found by parsing the core sources); a name whose function no longer exists
     (split into parts) is returned apart, to be classified again on the next core run. The mutant
     numbers are the pre-split ones: a function whose body changed renumbers its mutants, so the
-    next core run must re-check them (docs/development.md)."""
+    next core run must re-check them (docs/development.md).
+
+    A function is looked up in its own package only: MuJoCo's and PyBullet's fits both define
+    ``calibrate`` and ``tuned``, and a PyBullet equivalent must not land on MuJoCo's mutant of the
+    same number (it did until 2026-12-18: six PyBullet reasons were filed under ``mujoco.fit``)."""
     import ast
     root = Path(__file__).resolve().parents[1]
-    where: dict[str, str] = {}
+    where: dict[tuple[str, str], str] = {}
     for src in mutation_stage_sources():
         dotted = src[:-3].replace("/", ".")
+        package = dotted.rpartition(".")[0]
         tree = ast.parse((root / src.removeprefix("hertz_head_drop/")).read_text())
         for node in tree.body:
             if isinstance(node, ast.FunctionDef):
-                where.setdefault(f"x_{node.name}", dotted)
+                where.setdefault((package, f"x_{node.name}"), dotted)
             elif isinstance(node, ast.ClassDef):
                 for sub in node.body:
                     if isinstance(sub, ast.FunctionDef):
-                        where.setdefault(f"x\u01c1{node.name}\u01c1{sub.name}", dotted)
+                        where.setdefault((package, f"x\u01c1{node.name}\u01c1{sub.name}"), dotted)
     out, stale = {}, []
     for name, why in equivalent.items():
         if not name.startswith((R, M, J, P, C)):
             out[name] = why                                  # an extended-set name, classified after the split
             continue
-        mutant = name.rpartition(".")[2]
-        func = mutant.split("__mutmut_")[0]
-        if func in where:
-            out[f"{where[func]}.{mutant}"] = why
+        module, _, mutant = name.rpartition(".")
+        key = (module.rpartition(".")[0], mutant.split("__mutmut_")[0])
+        if key in where:
+            out[f"{where[key]}.{mutant}"] = why
         else:
             stale.append(name)
     return out, stale
