@@ -43,6 +43,7 @@ RATE = {"engines.hertz.reference": 3, "engines.metrics": 3, "engines.mujoco.fit"
 R, M = "hertz_head_drop.engines.hertz.reference.", "hertz_head_drop.engines.metrics."
 J, P = "hertz_head_drop.engines.mujoco.fit.", "hertz_head_drop.engines.pybullet.fit."
 C = "hertz_head_drop.compare.check_model."
+PR, PS = "hertz_head_drop.engines.pybullet.restitution.", "hertz_head_drop.engines.pybullet.scheduled."
 EQUIVALENT = {  # name: why no input the code accepts tells the mutant apart (names hold for the code as committed)
     R + "x__check_inputs__mutmut_5": "asarray without dtype=float: every numeric input gives the same floats downstream",
     R + "x__gravity_dmax__mutmut_16": "lower bracket (1.25 v0^2/km) * 0.4 instead of ** 0.4: still below the root, same root",
@@ -79,19 +80,18 @@ EQUIVALENT = {  # name: why no input the code accepts tells the mutant apart (na
     M + "x_curve_rms_pct__mutmut_20": "left fill: the queried times start at the trace's own touchdown, inside the trace",
     M + "x_curve_rms_pct__mutmut_29": "left fill: the queried times start at the trace's own touchdown, inside the trace",
     M + "x_metrics__mutmut_47": "peak >= 0 for > 0: a zero peak has t10 = t90, so the jerk stays NaN either way",
-    C + "xǁCheckerǁ_grade__mutmut_138": "tol_pct None instead of NaN: the rows' only reader is a DataFrame, where None is NaN",
-    J + "x_calibrate__mutmut_220": "least_squares' default method is 'trf', the value passed",
+    C + "xǁCheckerǁ_grade__mutmut_146": "tol_pct None instead of NaN: the rows' only reader is a DataFrame, where None is NaN",
+    J + "x__least_squares__mutmut_92": "least_squares' default method is 'trf', the value passed",
     J + "x_max_timestep_within__mutmut_19": "asarray without dtype=float: every grid value goes through float(dt)",
     J + "x_max_timestep_within__mutmut_26": "check_timestep=None is falsy like False (the engine tests `if self.check_timestep`)",
     J + "x_tuned__mutmut_26": "one height passed as [h] instead of None: calibrate then uses the same single height",
     J + "xǁ_Problemǁ__init____mutmut_2": "nthread default: calibrate always passes nthread",
     J + "xǁ_Problemǁresiduals__mutmut_48": "left fill: the queried times start at the trace's own touchdown, inside the trace",
     J + "xǁ_Problemǁrun__mutmut_36": "warn None for 0: the engine only tests `or warn`, both falsy",
-    P + "x_calibrate__mutmut_155": "expo >= 0 for > 0: expo is +-0.5",
-    P + "x_calibrate__mutmut_184": "brentq maxiter: each iteration is one counted evaluation after the bracket's two, so the budget "
-                                    "always stops it first",
-    P + "x_damping_for_restitution__mutmut_95": "initial message: every path that returns sets it",
-    P + "x_tradeoff__mutmut_5": "surface names are case-insensitive in the registry",
+    P + "x__fit_root__mutmut_38": "expo >= 0 for > 0: expo is +-0.5",
+    P + "x__fit_root__mutmut_67": "brentq maxiter (default 100): each iteration is one counted evaluation after the bracket's "
+                                   "two, so a budget up to 100 stops it first, and Brent ends in < 100 iterations at xtol 1e-9",
+    P + "x_tradeoff__mutmut_4": "surface names are case-insensitive in the registry",
     P + "x_tuned__mutmut_39": "criterion dropped: calibrate's default is the same curve_lsq",
     P + "x_tuned__mutmut_82": "params key: calibrate's params always hold contactDamping (its C, 0 here)",
     # offset-2 sample
@@ -110,13 +110,25 @@ EQUIVALENT = {  # name: why no input the code accepts tells the mutant apart (na
     R + "x_history_gravity__mutmut_101": "t <= 0 for t < 0: at t = 0 free flight and contact both give x = 0, v = v0",
     M + "x_metrics__mutmut_20": "contact-window fuzz > for >=: differs only for a sample exactly 1e-12 s before contact",
     M + "x_metrics__mutmut_23": "contact-window fuzz < for <=: differs only for a sample exactly 1e-12 s after contact",
-    J + "x_calibrate__mutmut_157": "c <= best for c < best: costs tie only on identical points",
+    J + "x__least_squares__mutmut_29": "c <= best for c < best: costs tie only on identical points",
     J + "x_scene_for__mutmut_24": "the surface modulus: the head's k is given, so it enters nothing the scene is used for",
     J + "xǁ_Problemǁresiduals__mutmut_49": "right fill: the rollouts run past the reference contact",
     P + "x__bounded_log_fit__mutmut_11": "scipy lower-cases the method name",
-    P + "x_calibrate__mutmut_149": "log 4 / (+-1) for log 4 * (+-1)",
-    P + "x_calibrate__mutmut_163": "fa / fb > 0 for fa * fb > 0: same sign test (neither is 0 there)",
-    P + "x_calibrate_dissipative__mutmut_155": "asarray with dtype=None: q is already a float array",
+    P + "x__fit_root__mutmut_32": "log 4 / (+-1) for log 4 * (+-1)",
+    P + "x__fit_root__mutmut_46": "fa / fb > 0 for fa * fb > 0: same sign test (neither is 0 there)",
+    PR + "x_calibrate_dissipative__mutmut_159": "asarray with dtype=None: q is already a float array",
+    # the core re-run of 2026-12-18 (offset 1), at the split modules' own numbers
+    PR + "x_calibrate_dissipative__mutmut_58": "asarray without dtype=float: every q (least_squares' x, q0, a cached "
+                                               "key) is already a float64 array",
+    PR + "x_calibrate_dissipative__mutmut_120": "least_squares max_nfev: row()'s budget counts the Jacobian's points too "
+                                                "(scipy's nfev does not, trf), so it always raises first",
+    PR + "x_calibrate_dissipative__mutmut_128": "least_squares max_nfev dropped: row()'s budget counts the Jacobian's "
+                                                "points too (scipy's nfev does not, trf), so it always raises first",
+    PS + "x_scheduled__mutmut_4": "surface names are case-insensitive in the registry, and the record does not "
+                                  "carry the name given",
+    J + "x__least_squares__mutmut_84": "least_squares max_nfev dropped: evaluate()'s rollout budget counts the "
+                                       "Jacobian's rollouts too (scipy's nfev does not), so it always raises first",
+    J + "xǁ_Problemǁresiduals__mutmut_54": "right fill: the rollouts run past the reference contact",
     P + "x_tuned__mutmut_76": "contact_damping dropped: the fit's C is 0, the engine's default",
     P + "x_tuned__mutmut_83": "params key: calibrate's params always hold contactDamping (its C, 0 here)",
 }
@@ -264,7 +276,7 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None,
     if one_process and not timeouts_limit_s:
         return _recheck_here(stage, names, tests, done, path)
     for k in names:
-        if k in done:
+        if done.get(k) == "killed":    # a survivor is re-checked: new tests may kill it
             continue
         r = _pytest_in_stage(stage, tests, env, k, timeouts_limit_s)
         done[k] = "timeout" if r is None else _verdict(r.returncode)

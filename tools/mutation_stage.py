@@ -57,7 +57,9 @@ TESTS = ("tests/test_hertz.py", "tests/test_metrics.py", "tests/test_claims_refe
          "tests/test_claims_engines.py", "tests/test_claims_check_model.py", "tests/test_mujoco.py",
          "tests/test_pybullet.py", "tests/test_check_model.py", "tests/test_claims_paper.py",
          "tests/test_calibration_records.py", "tests/test_reference_edges.py", "tests/test_check_model_grade.py",
-         "tests/test_fit_pybullet_mutants.py", "tests/test_fit_mujoco_mutants.py", "tests/test_dissipation.py")
+         "tests/test_fit_pybullet_mutants.py", "tests/test_fit_mujoco_mutants.py", "tests/test_dissipation.py",
+         # the split PyBullet modules' constant-alpha paths and their 2026-12-18 survivors
+         "tests/test_pybullet_alpha_mode.py", "tests/test_pybullet_calibration_mutants.py")
 PYTEST_ARGS = ["-q", "-p", "no:cacheprovider", "-p", "no:xdist"]
 
 # Extended set (issue 27): checkout path -> (functions mutated, or None for the whole module; the tests that

@@ -60,9 +60,11 @@ class _DampingRuns:
 
 def _damping_root(ev: _DampingRuns, restitution: float, C0: float, max_evaluations: int,
                   tol: float) -> tuple[dict[str, float], float, bool, str]:
-    """(undamped row, C, converged, message): Brent's root of e(C) = restitution, bracketed
-    from C0 by doubling; an exhausted budget returns the evaluated C nearest the target.
-    Raises ValueError when the undamped drop already rebounds below the target."""
+    """(undamped row, C, converged, message): Brent's root of e(C) = restitution. The first
+    bracket is [C0 / 1.5, 1.5 C0] ([0, 1] when C0 = 0); its top is doubled until e falls below
+    the target, and its bottom is 0 when e is already below it there. ``converged``: |e - target|
+    < ``tol`` at the root. An exhausted budget returns the evaluated C nearest the target.
+    Raises ValueError when the undamped drop already rebounds below the target (at equality C = 0)."""
     def f(C):
         return ev(C)["rebound_velocity_ratio"] - restitution
 
