@@ -57,9 +57,14 @@ def test_a_lying_head_meets_the_plane_at_once(tmp_path, geometry):
 
 def test_a_urdf_cylinder_loads_as_a_mesh_and_is_refused(tmp_path):
     """PyBullet's URDF loader turns a <cylinder> into a convex mesh (without URDF_USE_IMPLICIT_CYLINDER),
-    so the head is refused as a mesh, in one line naming the type."""
-    with pytest.raises(CheckError, match=r"PyBullet type 5 \(mesh\)"):
+    as it does in the user's own simulation, so the head is refused as a mesh, in one line naming
+    the type and saying that a URDF cylinder is one."""
+    with pytest.raises(CheckError) as ei:
         isolate_pybullet(_urdf(tmp_path, '<cylinder radius="0.04" length="0.1"/>'), body="head")
+    msg = str(ei.value)
+    assert "\n" not in msg and "PyBullet type 5 (mesh" in msg
+    assert "also loads a URDF <cylinder> as a mesh" in msg and "sphere, box or capsule here" in msg
+    assert "engine=mujoco" in msg
 
 
 # the isolated drop against the tests' own PyBullet loop (contactSlop 0, restitution 0, the same start)
@@ -80,6 +85,31 @@ def test_the_isolated_drop_is_the_tests_own_pybullet_loop(tmp_path):
     assert tr.info["rebounded"] and tr.x_m[-1] < 0          # the trajectory runs past the separation
     n = int(np.argmax(x < 0)) if (x[1:] < 0).any() else len(x)
     assert tr.x_m[:n] == pytest.approx(x[:n], abs=1e-12)
+    # it stops STEPS_AFTER_REBOUND steps after the first step (past the first) above the plane moving up
+    from hertz_head_drop.engines.base import STEPS_AFTER_REBOUND
+    left = next(i for i in range(2, len(tr.x_m)) if tr.x_m[i] < 0 and tr.v_mps[i] < 0)
+    assert len(tr.x_m) - 1 == left + STEPS_AFTER_REBOUND
+    assert tr.t_s[-1] - tr.t_s[left] == pytest.approx(STEPS_AFTER_REBOUND * 1e-4, rel=1e-9)
+
+
+def test_the_isolated_drop_runs_in_its_own_client_beside_the_users(tmp_path):
+    """A user with a PyBullet client already open (client 0): the isolated drop builds and steps its
+    head in its own client, and gives the same trajectory as without the user's client."""
+    import pybullet as pb
+    p = tmp_path / "h.urdf"
+    p.write_text(URDF)
+    head = isolate_pybullet(p, body="head")
+    alone = simulate_pybullet(head, 0.3, 1e-4, 9.81, 0.02)
+    theirs = pb.connect(pb.DIRECT)
+    try:
+        pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=theirs), physicsClientId=theirs)
+        bodies = pb.getNumBodies(physicsClientId=theirs)
+        beside = simulate_pybullet(head, 0.3, 1e-4, 9.81, 0.02)
+        assert pb.getNumBodies(physicsClientId=theirs) == bodies       # nothing added to the user's world
+    finally:
+        pb.disconnect(theirs)
+    np.testing.assert_array_equal(beside.x_m, alone.x_m)
+    np.testing.assert_array_equal(beside.a_mps2, alone.a_mps2)
 
 
 def test_a_patched_file_that_is_not_xml_is_named(tmp_path):

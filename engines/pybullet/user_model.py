@@ -23,7 +23,9 @@ from hertz_head_drop.engines.metrics import _crossing
 # ---------------------------------------------------------------------------------------
 # PyBullet
 # ---------------------------------------------------------------------------------------
-_PB_KIND = {2: "sphere", 3: "box", 4: "cylinder", 5: "mesh", 7: "capsule"}
+# no cylinder: PyBullet loads a URDF <cylinder> as a convex mesh (type 5) unless the loader is given
+# URDF_USE_IMPLICIT_CYLINDER, which the user's own simulation does not use by default, so type 4 never comes
+_PB_KIND = {2: "sphere", 3: "box", 5: "mesh", 7: "capsule"}
 
 
 class _Client:
@@ -78,15 +80,16 @@ def _shapes(shapes_raw, body: str) -> tuple[list[Shape], list[dict]]:
     for k, s in enumerate(shapes_raw):
         gtype, dims, lpos, lorn = s[2], s[3], s[5], s[6]
         if gtype not in _PB_KIND or gtype == 5:
+            what = "mesh; PyBullet also loads a URDF <cylinder> as a mesh" if gtype == 5 else "unsupported"
             raise CheckError(f"check_model: link {body!r} has a collision shape of PyBullet type {gtype} "
-                             f"({'mesh' if gtype == 5 else 'unsupported'}); PyBullet heads must be sphere, box, "
-                             "capsule or cylinder here (use engine=mujoco for meshes)")
+                             f"({what}); PyBullet heads must be sphere, box or capsule here "
+                             "(use engine=mujoco for meshes and cylinders)")
         kind = _PB_KIND[gtype]
         rot = quat_to_mat([lorn[3], lorn[0], lorn[1], lorn[2]])
         kw: dict[str, Any] = {}
         if kind == "sphere":
             kw["radius_m"] = dims[0]
-        elif kind in ("capsule", "cylinder"):
+        elif kind == "capsule":
             kw.update(radius_m=dims[1], half_length_m=dims[0] / 2)
         elif kind == "box":
             kw["half_extents_m"] = tuple(d / 2 for d in dims)
@@ -156,11 +159,11 @@ def _build_head(cl: _Client, head: IsolatedHead, contact: dict, timestep_s: floa
     types, kw = [], {"radii": [], "lengths": [], "halfExtents": [], "collisionFramePositions": [],
                      "collisionFrameOrientations": []}
     for r in head.records:
-        t = {"sphere": p.GEOM_SPHERE, "box": p.GEOM_BOX, "capsule": p.GEOM_CAPSULE, "cylinder": p.GEOM_CYLINDER}[r["type"]]
+        t = {"sphere": p.GEOM_SPHERE, "box": p.GEOM_BOX, "capsule": p.GEOM_CAPSULE}[r["type"]]
         types.append(t)
         d = r["dims"]
-        kw["radii"].append(d[0] if r["type"] == "sphere" else (d[1] if r["type"] in ("capsule", "cylinder") else 0.0))
-        kw["lengths"].append(d[0] if r["type"] in ("capsule", "cylinder") else 0.0)
+        kw["radii"].append(d[0] if r["type"] == "sphere" else (d[1] if r["type"] == "capsule" else 0.0))
+        kw["lengths"].append(d[0] if r["type"] == "capsule" else 0.0)
         kw["halfExtents"].append([v / 2 for v in d] if r["type"] == "box" else [0, 0, 0])
         kw["collisionFramePositions"].append(r["pos"])
         kw["collisionFrameOrientations"].append(r["orn_xyzw"])
