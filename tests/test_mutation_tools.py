@@ -67,12 +67,14 @@ def test_every_n_sample_and_the_module_table(tmp_path):
     """A hand-made module stage: 9 mutants, exit codes chosen so the counts are known by hand."""
     import json
     st = tmp_path / "engines.hertz.fast"
-    (st / "mutants" / "x").mkdir(parents=True)
+    (st / "mutants" / "hertz_head_drop" / "engines" / "hertz").mkdir(parents=True)
     pre = "hertz_head_drop.engines.hertz.fast.x_f__mutmut_"
     eq = next(k for k in ms.EQUIVALENT if k.startswith("hertz_head_drop.engines.hertz.fast."))
     codes = {pre + "1": 1, pre + "2": 0, pre + "3": 36, pre + "4": 5, pre + "5": None, pre + "6": -11,
              pre + "7": 1, pre + "8": 0, eq: 0}
-    (st / "mutants" / "x" / "fast.py.meta").write_text(json.dumps({"exit_code_by_key": codes}))
+    hashes = {"x_f": "0123abcd", eq.rpartition(".")[2].split("__mutmut_")[0]: "feedbeef"}
+    (st / "mutants" / "hertz_head_drop" / "engines" / "hertz" / "fast.py.meta").write_text(
+        json.dumps({"exit_code_by_key": codes, "hash_by_function_name": hashes}))
     (st / "selection.json").write_text(json.dumps({"mutants": ["hertz_head_drop.engines.hertz.fast.*"]}))
     (st / "run.json").write_text(json.dumps({"wall_s": 90.0, "every": 1, "offset": 0}))
     c, surv = ms.module_counts(st)
@@ -121,3 +123,39 @@ def test_a_moved_equivalent_stays_in_its_own_engines_package():
                    P + "restitution.x_damping_for_restitution__mutmut_95": "moved to restitution.py"}
     assert stale == []
     assert not any(k.startswith(J) and "PyBullet" in why for k, why in ms.EQUIVALENT.items())
+
+
+def test_an_equivalent_holds_only_on_the_function_source_it_was_read_on(tmp_path, monkeypatch):
+    """The lock keeps mutmut's hash of each function whose equivalents were read. On a stage where that
+    function's source differs, its numbers may name other mutants: they count as survivors, flagged."""
+    import json
+    monkeypatch.setattr(ms, "LOCK", tmp_path / "lock.json")
+    eq = next(k for k in ms.EQUIVALENT if k.startswith("hertz_head_drop.engines.hertz.fast."))
+    func = eq.split("__mutmut_")[0]
+    st = tmp_path / "engines.hertz.fast"
+    meta = st / "mutants" / "hertz_head_drop" / "engines" / "hertz" / "fast.py.meta"
+    meta.parent.mkdir(parents=True)
+    (st / "selection.json").write_text(json.dumps({"mutants": ["hertz_head_drop.engines.hertz.fast.*"]}))
+
+    def stage(h):
+        meta.write_text(json.dumps({"exit_code_by_key": {eq: 0}, "hash_by_function_name": {func.rpartition(".")[2]: h}}))
+        return ms.module_counts(st)
+    stage("aaaa")
+    ok, stale, unlocked = ms.equivalents_here(st)      # not locked yet: taken as listed, and said
+    same = {k for k in ms.EQUIVALENT if k.startswith(func + "__mutmut_")}
+    assert ok == same == set(unlocked) and stale == [] and eq in ok
+    assert ms.lock([st]) == {func: "aaaa"} and json.loads(ms.LOCK.read_text()) == {func: "aaaa"}
+    c, surv = stage("aaaa")
+    assert (c["equivalent"], c["survived"], c["stale equivalents"]) == (1, 0, 0)
+    c, surv = stage("bbbb")                              # the function was edited after it was read
+    assert (c["equivalent"], c["survived"], c["stale equivalents"]) == (0, 1, 1)
+    assert surv == [f"{eq}  (survived; a stale equivalent)"]
+    assert ms.equivalents_here(st) == (set(), sorted(same), [])
+
+
+def test_the_committed_lock_names_only_functions_with_equivalents():
+    import json
+    lock = json.loads(ms.LOCK.read_text())
+    funcs = {k.split("__mutmut_")[0] for k in ms.EQUIVALENT}
+    assert lock and set(lock) <= funcs
+    assert all(len(h) == 12 and int(h, 16) >= 0 for h in lock.values())

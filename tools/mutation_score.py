@@ -197,6 +197,62 @@ STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests"
           -24: "timeout", 24: "timeout", 152: "timeout", 255: "timeout", -11: "segfault", -9: "segfault"}
 
 
+# mutmut's hash of each function's source (hash_by_function_name in the stage's .meta files) at the stage
+# where its equivalents were read: a mutant number only means the same mutant in the same function body
+LOCK = Path(__file__).with_name("mutation_equivalents.lock.json")
+
+
+def stage_hashes(stage: Path) -> dict[str, str]:
+    """{module.function: mutmut's hash of its source} of every function mutated in the stage."""
+    out = {}
+    root = stage / "mutants"
+    for f in root.rglob("*.py.meta"):
+        mod = f.relative_to(root).as_posix()[:-len(".py.meta")].replace("/", ".")
+        for fn, h in json.loads(f.read_text()).get("hash_by_function_name", {}).items():
+            out[f"{mod}.{fn}"] = h
+    return out
+
+
+def equivalents_here(stage: Path) -> tuple[set[str], list[str], list[str]]:
+    """(equivalents that hold in the stage, stale ones, unlocked ones). A listed equivalent holds when
+    its function's source is the one it was read on (``LOCK``); after an edit its number may name
+    another mutant (issue 24's splits moved six core reasons onto mutants they did not describe), so a
+    stale one counts by its verdict and is listed until its diff is read again and re-locked
+    (``lock``). A function not in the lock (classified before it existed) is taken as listed and
+    reported."""
+    hashes = stage_hashes(stage)
+    lock = json.loads(LOCK.read_text()) if LOCK.exists() else {}
+    ok, stale, unlocked = set(), [], []
+    for name in EQUIVALENT:
+        fn = name.split("__mutmut_")[0]
+        if fn not in hashes:
+            continue                                    # not a function of this stage
+        if fn not in lock:
+            ok.add(name)
+            unlocked.append(name)
+        elif lock[fn] == hashes[fn]:
+            ok.add(name)
+        else:
+            stale.append(name)
+    return ok, sorted(stale), sorted(unlocked)
+
+
+def lock(stages: list[Path]) -> dict[str, str]:
+    """Record, for every listed equivalent found in the stages, its function's hash there (later stages
+    win): run it only after reading each one's diff there (``equivalents``)."""
+    out = json.loads(LOCK.read_text()) if LOCK.exists() else {}
+    for st in stages:
+        hashes = stage_hashes(st)
+        for name in EQUIVALENT:
+            fn = name.split("__mutmut_")[0]
+            if fn in hashes:
+                out[fn] = hashes[fn]
+    tmp = LOCK.with_suffix(".tmp")
+    tmp.write_text(json.dumps(dict(sorted(out.items())), indent=1, ensure_ascii=False) + "\n")
+    tmp.replace(LOCK)
+    return out
+
+
 def _module(key: str) -> str:
     return key.replace("hertz_head_drop.", "").split(".x")[0]
 
@@ -344,10 +400,11 @@ def score(stage: Path, offset: int) -> str:
     fresh = json.loads(path.read_text()) if path.exists() else {}
     rows = collections.defaultdict(collections.Counter)
     survivors = []
+    equivalent, stale, unlocked = equivalents_here(stage)
     for k in sample(codes, offset):
         st = status_by_exit_code[codes[k]]
         st = "killed" if st in KILLED else st
-        if st in ("survived", "no tests") and k in EQUIVALENT:
+        if st in ("survived", "no tests") and k in equivalent:
             st = "equivalent"
         elif st in ("survived", "no tests") and fresh.get(k) == "killed":
             st = "killed"
@@ -362,7 +419,17 @@ def score(stage: Path, offset: int) -> str:
         tot.update(c)
         lines.append(_row(f"`{mod}`", f"1/{RATE[mod]}", c))
     lines.append(_row("all", "", tot))
-    return "\n".join(lines) + "\n\nsurvivors:\n" + "\n".join(survivors)
+    return ("\n".join(lines) + "\n\nsurvivors:\n" + "\n".join(survivors) + _equivalence_notes(stale, unlocked))
+
+
+def _equivalence_notes(stale: list[str], unlocked: list[str]) -> str:
+    out = ""
+    if stale:
+        out += ("\n\nstale equivalents (their function changed since they were read; counted by their verdict "
+                "until re-read and locked):\n" + "\n".join(stale))
+    if unlocked:
+        out += f"\n\n{len(unlocked)} equivalents of functions not in the lock (taken as listed)"
+    return out
 
 
 def _row(name, rate, c) -> str:
@@ -381,6 +448,7 @@ def module_counts(stage: Path) -> tuple[collections.Counter, list[str]]:
     names = sample(codes, run.get("offset", 0), run.get("every", 1))
     fresh = json.loads((stage / "recheck.json").read_text()) if (stage / "recheck.json").exists() else {}
     c, survivors = collections.Counter(), []
+    equivalent, stale, _ = equivalents_here(stage)
     for k in names:
         st = STATUS.get(codes[k], "suspicious")
         if st == "timeout":      # mutmut's CPU limit; only a fresh re-check (recheck --timeouts) tells a hang
@@ -389,29 +457,45 @@ def module_counts(stage: Path) -> tuple[collections.Counter, list[str]]:
             elif fresh.get(k) not in ("killed", "timeout"):
                 c["timeouts not re-checked"] += 1
         st = "killed" if st in KILLED else st
-        if st in ("survived", "no tests") and k in EQUIVALENT:
+        if st in ("survived", "no tests") and k in equivalent:
             st = "equivalent"
         elif st in ("survived", "no tests") and fresh.get(k) == "killed":
             st = "killed"
             c["killed in a fresh process"] += 1
         c[st] += 1
         if st in ("survived", "no tests", "suspicious"):
-            survivors.append(f"{k}  ({st})")
+            survivors.append(f"{k}  ({st}{'; a stale equivalent' if k in stale else ''})")
+            c["stale equivalents"] += k in stale
     c["all"] = len(codes)
     return c, survivors
 
 
+def _diff(stage: Path, name: str) -> str:
+    """The mutant's changed lines (``mutmut show`` in the stage)."""
+    import subprocess
+    r = subprocess.run([str(Path(sys.executable).with_name("mutmut")), "show", name], cwd=stage,
+                       capture_output=True, text=True)
+    return "\n".join(ln for ln in r.stdout.splitlines() if ln[:1] in ("-", "+") and not ln.startswith(("---", "+++")))
+
+
 def show_survivors(stage: Path) -> str:
     """Each surviving mutant of a module stage with its changed lines (``mutmut show``), to classify them."""
-    import subprocess
+    return "\n".join(f"== {s}\n" + _diff(stage, s.split()[0]) for s in module_counts(stage)[1])
+
+
+def show_equivalents(stage: Path) -> str:
+    """Each listed equivalent generated in the stage, with its state (holds, stale, unlocked), its reason
+    and its changed lines: what to read before ``lock``."""
+    ok, stale, unlocked = equivalents_here(stage)
     out = []
-    for s in module_counts(stage)[1]:
-        name = s.split()[0]
-        r = subprocess.run([str(Path(sys.executable).with_name("mutmut")), "show", name], cwd=stage,
-                           capture_output=True, text=True)
-        diff = [ln for ln in r.stdout.splitlines() if ln[:1] in ("-", "+") and not ln.startswith(("---", "+++"))]
-        out.append(f"== {s}\n" + "\n".join(diff))
+    for name in sorted(ok | set(stale)):
+        state = "stale" if name in stale else ("unlocked" if name in unlocked else "holds")
+        out.append(f"== {name}  ({state}): {EQUIVALENT[name]}\n" + _diff(stage, name))
     return "\n".join(out)
+
+
+def _stages(where: Path) -> list[Path]:
+    return [where] if (where / "mutants").is_dir() else sorted(p.parent for p in where.glob("*/mutants"))
 
 
 def modules_table(dest: Path) -> tuple[str, float]:
@@ -437,9 +521,11 @@ def modules_table(dest: Path) -> tuple[str, float]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
-    ap.add_argument("what", choices=("names", "recheck", "score", "modules", "survivors"),
+    ap.add_argument("what", choices=("names", "recheck", "score", "modules", "survivors", "equivalents", "lock"),
                     help="modules: the table of the module stages under --stage (mutation_stage.py --set extended); "
-                         "survivors: a module stage's surviving mutants with their diffs")
+                         "survivors: a module stage's surviving mutants with their diffs; equivalents: the listed "
+                         "equivalents in the stage with their diffs and whether they still hold; lock: record the "
+                         "stage's (or the module stages under it) function hashes for its equivalents, after reading them")
     ap.add_argument("--tests", nargs="+", default=[], help="recheck: the test files to run (paths in the stage)")
     ap.add_argument("--only", help="recheck: only mutants whose name contains this")
     ap.add_argument("--one-process", action="store_true", help="recheck a module stage in this one process "
@@ -457,11 +543,21 @@ def main(argv=None) -> int:
         table, worst = modules_table(a.stage)
         print(table)
         return 0
+    if a.what == "lock":
+        stages = _stages(a.stage)
+        if not stages:
+            print(f"mutation_score: no stage at {a.stage.resolve()} (no mutants/ in it or under it)", file=sys.stderr)
+            return 2
+        n = len(lock(stages))
+        print(f"mutation_score: {LOCK.name} holds {n} functions' hashes (from {len(stages)} stages)")
+        return 0
     if not (a.stage / "mutants").is_dir():
         print(f"mutation_score: no mutants/ in {a.stage.resolve()}; run mutmut once in the stage first", file=sys.stderr)
         return 2
     if a.what == "survivors":
         print(show_survivors(a.stage))
+    elif a.what == "equivalents":
+        print(show_equivalents(a.stage))
     elif a.what == "names":
         print("\n".join(sample(all_mutants(a.stage), a.offset)))
     elif a.what == "recheck":
