@@ -121,3 +121,122 @@ def test_a_patched_file_that_is_not_xml_is_named(tmp_path):
         apply_pybullet(head, {"engine_parameters": {"contactStiffness": 1.0e5, "contactDamping": 0.0},
                               "mass_kg": 1.5, "speed_law": None}, tmp_path / "out.urdf", [0.3])
     assert str(e.value).startswith("check_model: could not parse h.urdf as XML: ")
+
+
+# ---- survivors of the 2026-12-18 re-run (1/10 sample at today's code) -------------------------------
+PARAMS = {"engine_parameters": {"contactStiffness": 1.0e5, "contactDamping": 0.0}, "mass_kg": 1.5}
+
+
+def test_a_box_head_meets_the_plane_at_once(tmp_path):
+    """A box head (axis-aligned, 10 x 12 x 14 cm): the drop starts with its lowest face on the plane, so
+    the force is there in the first steps (a box rebuilt with no extent would fall 7 cm first)."""
+    head = isolate_pybullet(_urdf(tmp_path, '<box size="0.1 0.12 0.14"/>', rpy=(0, 0, 0), xyz=(0, 0, 0)), body="head")
+    tr = simulate_pybullet(head, 0.1, 1e-4, 9.81, 0.02)
+    assert int(np.argmax(tr.a_mps2 > 0)) <= 3 and tr.x_m.max() < 0.01
+    assert tr.info["z_touch_m"] == pytest.approx(0.07, rel=1e-9)
+
+
+def test_the_record_of_an_isolated_drop(tmp_path):
+    """The trajectory names its engine and scene (the given name, or head_height), its info has the
+    documented keys, and the tilt series is one value per time."""
+    p = tmp_path / "h.urdf"
+    p.write_text(URDF)
+    head = isolate_pybullet(p, body="head")
+    tr = simulate_pybullet(head, 0.3, 1e-4, 9.81, 0.02)
+    assert (tr.engine, tr.scene) == ("pybullet", "head_0.3m")
+    assert simulate_pybullet(head, 0.3, 1e-4, 9.81, 0.02, scene_name="mine").scene == "mine"
+    assert set(tr.info) == {"engine", "pybullet_version", "timestep_s", "v0_mps", "z_touch_m", "max_tilt_deg",
+                            "tilt_deg", "rebounded", "head_contact", "start", "force"}
+    assert tr.info["engine"] == "pybullet" and tr.info["v0_mps"] == pytest.approx(math.sqrt(2 * 9.81 * 0.3), rel=1e-12)
+    assert tr.info["force"] == "m (dvz/dt + g) from the base velocity per step"
+    assert len(tr.info["tilt_deg"]) == len(tr.t_s) == len(tr.x_m)
+
+
+def test_a_sphere_dropped_on_a_turned_site_does_not_tilt(tmp_path):
+    """A sphere head turned so that a forehead-left-crown direction points down (about an axis in the
+    horizontal plane, the quaternion's x and y unequal and both far from 0): a vertical impact through
+    its centre of mass turns nothing, so the tilt from the start orientation stays ~0."""
+    from hertz_head_drop.engines.user_model import turn_to_site
+    p = tmp_path / "h.urdf"
+    p.write_text(URDF)
+    head = turn_to_site(isolate_pybullet(p, body="head"), "1,0.7,0.4")
+    from hertz_head_drop.engines.head_geometry import mat_to_quat
+    w, x, y, z = mat_to_quat(head.drop_rot)
+    assert min(abs(x), abs(y)) > 0.3 and abs(abs(x) - abs(y)) > 0.1
+    tr = simulate_pybullet(head, 0.3, 1e-4, 9.81, 0.02)
+    assert tr.info["max_tilt_deg"] < 1e-3 and tr.x_m.max() > 0
+
+
+def test_a_non_finite_state_is_refused_even_on_the_last_step(tmp_path, monkeypatch):
+    """PyBullet returning a NaN velocity (an exploding contact) on the drop's last step: one
+    EngineError naming the drop, not a trajectory holding NaN."""
+    import pybullet as pb
+    from hertz_head_drop.engines.base import EngineError
+    p = tmp_path / "h.urdf"
+    p.write_text(URDF)
+    head = isolate_pybullet(p, body="head")
+    n_max = 50
+    real, calls = pb.getBaseVelocity, []
+
+    def velocity(*a, **kw):
+        calls.append(1)
+        lin, ang = real(*a, **kw)
+        return ((lin[0], lin[1], math.nan), ang) if len(calls) == n_max else (lin, ang)
+    monkeypatch.setattr(pb, "getBaseVelocity", velocity)
+    with pytest.raises(EngineError, match=r"^pybullet: non-finite state dropping 'head' from 0\.3 m$"):
+        simulate_pybullet(head, 0.3, 1e-4, 9.81, n_max * 1e-4)
+
+
+TWO_LINKS = """<?xml version="1.0"?><robot name="kid">
+<material name="head"><color rgba="1 0 0 1"/></material>
+<link name="torso"><inertial><mass value="3.0"/><inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial>
+<collision><geometry><mesh filename="meshes/torso.obj"/></geometry></collision></link>
+<joint name="head" type="fixed"><parent link="torso"/><child link="head"/><origin xyz="0 0 0.3"/></joint>
+<link name="head"><inertial><mass value="1.5"/><inertia ixx="0.004" ixy="0" ixz="0" iyy="0.004" iyz="0" izz="0.004"/></inertial>
+<collision><geometry><sphere radius="0.06"/></geometry></collision></link></robot>"""
+OBJ = "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+
+
+def _canonical(el):
+    return (el.tag, tuple(sorted(el.attrib.items())), (el.text or "").strip(), [_canonical(c) for c in el])
+
+
+def test_the_patched_urdf_is_the_users_with_the_contact_and_absolute_mesh_paths(tmp_path):
+    """The head link 'head' comes after a material and a joint of the same name and below a torso with
+    a relative mesh: the patch puts the contact block in that link only, makes the mesh path
+    absolute (the file is written elsewhere), and changes nothing else; the record's linkIndex is
+    the link's PyBullet index."""
+    import xml.etree.ElementTree as ET
+    src = tmp_path / "model"
+    (src / "meshes").mkdir(parents=True)
+    (src / "meshes" / "torso.obj").write_text(OBJ)
+    (src / "kid.urdf").write_text(TWO_LINKS)
+    head = isolate_pybullet(src / "kid.urdf", body="head")
+    out = tmp_path / "report" / "kid_patched.urdf"
+    out.parent.mkdir()
+    rec = apply_pybullet(head, PARAMS, out, [0.3])
+    assert [r["changeDynamics"]["linkIndex"] for r in rec["changeDynamics_per_height"]] == [0]
+    patched, orig = ET.parse(out).getroot(), ET.fromstring(TWO_LINKS)
+    links = {l.get("name"): l for l in patched.iter("link")}
+    (c,) = links["head"].findall("contact")
+    assert {e.tag: float(e.get("value")) for e in c} == pytest.approx(
+        {"lateral_friction": 0.5, "stiffness": 1.0e5, "damping": 0.0}, rel=1e-12)
+    assert not links["torso"].findall("contact") and not patched.find("joint").findall("contact")
+    (mesh,) = patched.iter("mesh")
+    assert mesh.get("filename") == str((src / "meshes" / "torso.obj").resolve())
+    links["head"].remove(c)
+    mesh.set("filename", "meshes/torso.obj")
+    assert _canonical(patched) == _canonical(orig)
+    import pybullet as pb
+    cid = pb.connect(pb.DIRECT)
+    try:                                          # and it loads, from the report directory
+        assert pb.loadURDF(str(out), physicsClientId=cid) >= 0
+    finally:
+        pb.disconnect(cid)
+
+
+def test_a_head_that_is_the_base_link_is_patched_at_link_index_minus_one(tmp_path):
+    p = tmp_path / "h.urdf"
+    p.write_text(URDF)
+    rec = apply_pybullet(isolate_pybullet(p, body="head"), PARAMS, tmp_path / "out.urdf", [0.15, 2.0])
+    assert [r["changeDynamics"]["linkIndex"] for r in rec["changeDynamics_per_height"]] == [-1, -1]

@@ -99,6 +99,14 @@ EXTENDED = {
     # engines/opensim/export.py (a 1/20 sample, 2026-12-18)
     "hertz_head_drop.engines.opensim.export.x_write_osim__mutmut_49": "the no-declaration branch's text: "
         "OpenSim's printed model always starts with its <?xml declaration, so the branch is never taken",
+    # engines/pybullet/user_model.py (a 1/10 sample, 2026-12-18 at the code without the cylinder branches)
+    "hertz_head_drop.engines.pybullet.user_model.x__build_head__mutmut_48": "the plane's restitution=0.0 dropped: "
+        "PyBullet's default restitution is 0.0 (getDynamicsInfo of a new plane, measured)",
+    "hertz_head_drop.engines.pybullet.user_model.x__build_head__mutmut_243": "the start moved 1 m along the infinite "
+        "plane: the same drop (measured on a sphere, a turned sphere and a capsule: z, a and tilt bit-identical, "
+        "v within 4.4e-16 m/s)",
+    "hertz_head_drop.engines.pybullet.user_model.x__shapes__mutmut_72": "asarray without dtype=float: PyBullet's "
+        "getCollisionShapeData gives the frame position as a tuple of floats",
     # calibration/params_file.py (a 1/6 sample)
     "hertz_head_drop.calibration.params_file.x_load__mutmut_15": "encoding 'UTF-8' for 'utf-8': Python's codec "
                                                                  "names are case-insensitive",
