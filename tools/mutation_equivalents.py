@@ -105,8 +105,13 @@ EXTENDED = {
     "hertz_head_drop.engines.pybullet.user_model.x__build_head__mutmut_243": "the start moved 1 m along the infinite "
         "plane: the same drop (measured on a sphere, a turned sphere and a capsule: z, a and tilt bit-identical, "
         "v within 4.4e-16 m/s)",
+    "hertz_head_drop.engines.pybullet.user_model.x_apply_pybullet__mutmut_147": "the link_index default: "
+        "isolate_pybullet always sets the head's link_index (-1 for the base link), so the default is never read",
     "hertz_head_drop.engines.pybullet.user_model.x__shapes__mutmut_72": "asarray without dtype=float: PyBullet's "
         "getCollisionShapeData gives the frame position as a tuple of floats",
+    # calibration/protocols.py: the 2026-12-17 run's two timeouts, re-run without the CPU limit 2026-12-18
+    **{CAL + f"x_hertz_time_at_or_above_ms__mutmut_{i}": "the slope of f's u = 0 limit: QUADPACK's Gauss-Kronrod "
+       "nodes are interior, so quad never evaluates f at u = 0 (measured: 483 calls, smallest u 9.8e-4)" for i in (36, 43)},
     # calibration/params_file.py (a 1/6 sample)
     "hertz_head_drop.calibration.params_file.x_load__mutmut_15": "encoding 'UTF-8' for 'utf-8': Python's codec "
                                                                  "names are case-insensitive",

@@ -8,7 +8,6 @@ base velocity per step (as in ``engines.pybullet.drop``).
 from __future__ import annotations
 
 import math
-import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
@@ -268,7 +267,8 @@ def apply_pybullet(head: IsolatedHead, params: dict, out_path: Path, heights_m) 
     K, C, rule = pybullet_stiffness(params, head.mass_kg)
     fr = float(params["engine_parameters"].get("lateralFriction", 0.5))
     from hertz_head_drop.engines.user_model import read_urdf_resolved
-    # package:// and relative mesh paths made absolute, so the patched file loads from the report directory
+    # package:// and relative mesh paths made absolute (resolve_packages), so the patched file loads
+    # from the report directory
     text_in = read_urdf_resolved(head.model_path, head.options.get("package_roots"), for_mujoco=False)
     try:   # PyBullet tolerates trailing NUL bytes (pybullet_data's humanoid.urdf has one); ElementTree does not
         root = ET.fromstring(text_in.encode())
@@ -283,11 +283,6 @@ def apply_pybullet(head: IsolatedHead, params: dict, out_path: Path, heights_m) 
     for tag, v in (("lateral_friction", fr), ("stiffness", K), ("damping", C)):
         ET.SubElement(c, tag, value=repr(float(v)))
     link.insert(0, c)
-    base = head.model_path.resolve().parent
-    for mesh in root.iter("mesh"):   # keep mesh paths valid from the report directory
-        fn = mesh.get("filename")
-        if fn and "://" not in fn and not os.path.isabs(fn):
-            mesh.set("filename", str((base / fn).resolve()))
     text = (f"<?xml version=\"1.0\"?>\n<!-- patched by compare/check_model.py: link {head.name} contact stiffness "
             f"{K:.6g} N/m ({rule}, exported {params['engine_parameters']['contactStiffness']:.6g} N/m for "
             f"{params['mass_kg']:g} kg, m' = {head.mass_kg:.6g} kg), damping {C:g} -->\n"
