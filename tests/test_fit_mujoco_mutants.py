@@ -605,3 +605,38 @@ def test_achieved_grades_every_height_after_a_failed_one():
     rows = fit._achieved(s, [2.0, 0.01], (-1e4, 0.0), (0.1, 0.5, 0.01, 0.001, 2.0))
     assert [r["height_m"] for r in rows] == [2.0, 0.01]
     assert "error" in rows[0] and "error" not in rows[1] and math.isfinite(rows[1]["peak_accel_err_pct"])
+
+
+
+def test_least_squares_out_of_budget_returns_the_cheapest_point_evaluated():
+    """_least_squares on a stand-in problem whose residual is p - target (cost |p - target|^2): out of
+    rollouts, the point returned is the cheapest of every point evaluated (start, Jacobian steps,
+    trial steps), not the last one."""
+    import math
+    import numpy as np
+    from hertz_head_drop.engines.mujoco import fit as mf
+
+    target = np.array([2.0, -1.0, 0.5, 3.0, -2.0])
+
+    class Problem:
+        def __init__(self):
+            self.rollouts, self.seen = 0, []
+
+        def run(self, params):
+            self.rollouts += len(params)
+            return list(params)
+
+        def residuals(self, row, w_curve):
+            (s0, _), (i0, _, i2, i3, i4) = row
+            p = np.array([math.log(-s0), math.log(i2), i3, i4, math.log(i0)])
+            self.seen.append(p)
+            return p - target
+
+    prob = Problem()
+    p0 = np.array([0.0, 0.0, 1.0, 2.0, 0.0])
+    lo, hi = p0 - 10, p0 + 10
+    status, msg, p = mf._least_squares(prob, p0, lo, hi, np.ones(5, bool), 0.95, 12, 0.0)
+    assert status == 0 and msg == "rollout budget 12 exhausted; best point so far returned"
+    costs = [float((q - target) @ (q - target)) for q in prob.seen]
+    assert len(prob.seen) == 12 and np.argmin(costs) != len(costs) - 1   # the last point is not the best
+    np.testing.assert_allclose(p, prob.seen[int(np.argmin(costs))], rtol=0, atol=1e-12)

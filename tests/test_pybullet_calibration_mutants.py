@@ -143,3 +143,40 @@ def test_root_stopped_on_the_K_tolerance_is_converged_within_ten_root_tolerances
     assert converged is want
     assert msg == "bracketed Brent root (stopped on the K tolerance)"
     assert 10 * pf.ROOT_FTOL * 100 == pytest.approx(0.1, rel=1e-12) and np.isfinite(lk)
+
+
+# ------------------------------------------------------- unseen sample (offset 2) of 2026-12-18
+def _power_law_errors(at_lk, expo=0.5):
+    """Peak error (%) of a linear oscillator whose peak scales as K^expo, exact at ln K = at_lk."""
+    def evaluate(lk):
+        return [{"peak_accel_err_pct": 100.0 * (math.exp(expo * (lk - at_lk)) - 1.0)}]
+    return evaluate
+
+
+def test_root_fit_from_a_peak_far_below_steps_up_by_factors_of_four():
+    """A start whose peak is < 10 % of the target (ln K 10 below: peak exp(-5) = 0.7 % of it): the
+    step is ln 4 upwards (peak ~ sqrt(K)), not a log1p of -0.99; the root is then found."""
+    seen = []
+    ev = _power_law_errors(0.0)
+
+    def evaluate(lk):
+        seen.append(lk)
+        return ev(lk)
+    with pytest.raises(pf._Done) as done:            # the criterion met within ROOT_FTOL ends the fit
+        pf._fit_root(evaluate, "peak_accel", -10.0, 100)
+    assert seen[1] - seen[0] == pytest.approx(math.log(4.0), rel=1e-12)
+    assert float(done.value.args[0]) == pytest.approx(0.0, abs=4e-4)     # |err| < 0.01 % <=> |ln K| < 2e-4
+
+
+def test_the_dissipative_fit_budget_defaults_to_sixty(monkeypatch):
+    """calibrate_dissipative's default budget is 60 evaluations: the number it checks and gives its rows
+    (observed through the budget check; a signature default can be shadowed by a wrapper)."""
+    asked = []
+
+    def budget(n):
+        asked.append(n)
+        raise pf._BudgetExhausted()
+    monkeypatch.setattr(pr, "_check_budget", budget)
+    with pytest.raises(pf._BudgetExhausted):
+        pr.calibrate_dissipative(_scene("neonate", 0.3), 0.75)
+    assert asked == [60]
