@@ -51,3 +51,21 @@ def test_restitution_one_is_the_elastic_export(tmp_path, damped_c):
     a, b = (json.loads((d / "neonate_pybullet.json").read_text()) for d in (one, none))
     assert a["restitution"] is None and a["engine_parameters"] == b["engine_parameters"]
     assert a["achieved"] == b["achieved"] and a["stiffness_law"] == b["stiffness_law"]
+
+
+def test_the_records_settings_and_tail_fields(damped_c, tmp_path_factory):
+    """The fields a user pastes or reads (fresh 1/10 sample of 2026-12-18): the head's changeDynamics
+    values (rigid head: no restitution, no damping of its motion), the start, the fit's message and
+    the written files, each under its documented name and pointing at the files written."""
+    from pathlib import Path
+    doc = damped_c
+    assert doc["engine_parameters"] == {"contactStiffness": doc["engine_parameters"]["contactStiffness"],
+                                        "contactDamping": 40.0, "lateralFriction": 0.5, "restitution": 0.0,
+                                        "linearDamping": 0.0, "angularDamping": 0.0}
+    assert doc["start"] == "touchdown: centre at z = R with vz = -v0 (v0 = sqrt(2 g h))"
+    assert isinstance(doc["message"], str) and doc["message"]
+    assert set(doc["files"]) == {"urdf", "json", "snippet"}
+    files = {k: Path(v) for k, v in doc["files"].items()}
+    assert files["json"].name == "neonate_pybullet.json" and files["urdf"].suffix == ".urdf"
+    assert all(p.is_file() for p in files.values())
+    assert json.loads(files["json"].read_text()) == doc

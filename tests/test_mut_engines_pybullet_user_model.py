@@ -143,7 +143,7 @@ def test_the_record_of_an_isolated_drop(tmp_path):
     p.write_text(URDF)
     head = isolate_pybullet(p, body="head")
     tr = simulate_pybullet(head, 0.3, 1e-4, 9.81, 0.02)
-    assert (tr.engine, tr.scene) == ("pybullet", "head_0.3m")
+    assert (tr.engine, tr.scene, tr.contact_gravity) == ("pybullet", "head_0.3m", True)
     assert simulate_pybullet(head, 0.3, 1e-4, 9.81, 0.02, scene_name="mine").scene == "mine"
     assert set(tr.info) == {"engine", "pybullet_version", "timestep_s", "v0_mps", "z_touch_m", "max_tilt_deg",
                             "tilt_deg", "rebounded", "head_contact", "start", "force"}
@@ -240,3 +240,8 @@ def test_a_head_that_is_the_base_link_is_patched_at_link_index_minus_one(tmp_pat
     p.write_text(URDF)
     rec = apply_pybullet(isolate_pybullet(p, body="head"), PARAMS, tmp_path / "out.urdf", [0.15, 2.0])
     assert [r["changeDynamics"]["linkIndex"] for r in rec["changeDynamics_per_height"]] == [-1, -1]
+    assert set(rec) == {"file", "link", "contactStiffness", "contactDamping", "lateralFriction", "rule",
+                        "exported_contactStiffness", "exported_mass_kg", "exported_timestep_s",
+                        "changeDynamics_per_height"}
+    assert (rec["link"], rec["lateralFriction"], rec["file"]) == ("head", 0.5, str(tmp_path / "out.urdf"))
+    assert (rec["exported_contactStiffness"], rec["exported_mass_kg"], rec["exported_timestep_s"]) == (1.0e5, 1.5, None)

@@ -105,8 +105,11 @@ EXTENDED = {
     "hertz_head_drop.engines.pybullet.user_model.x__build_head__mutmut_243": "the start moved 1 m along the infinite "
         "plane: the same drop (measured on a sphere, a turned sphere and a capsule: z, a and tilt bit-identical, "
         "v within 4.4e-16 m/s)",
-    "hertz_head_drop.engines.pybullet.user_model.x_apply_pybullet__mutmut_147": "the link_index default: "
-        "isolate_pybullet always sets the head's link_index (-1 for the base link), so the default is never read",
+    **{f"hertz_head_drop.engines.pybullet.user_model.x_apply_pybullet__mutmut_{i}": "the link_index default: "
+       "isolate_pybullet always sets the head's link_index (-1 for the base link), so the default is never read"
+       for i in (120, 122, 125, 126)},
+    "hertz_head_drop.engines.pybullet.user_model.x_simulate_pybullet__mutmut_99": "t_c = 0 always: the drop starts "
+        "at touchdown (x[0] = 0, i1 = 1), so the interpolated crossing is t[0] = 0 anyway",
     "hertz_head_drop.engines.pybullet.user_model.x__shapes__mutmut_72": "asarray without dtype=float: PyBullet's "
         "getCollisionShapeData gives the frame position as a tuple of floats",
     # calibration/protocols.py: the 2026-12-17 run's two timeouts, re-run without the CPU limit 2026-12-18

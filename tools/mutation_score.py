@@ -129,6 +129,11 @@ EQUIVALENT = {  # name: why no input the code accepts tells the mutant apart (na
     J + "x__least_squares__mutmut_84": "least_squares max_nfev dropped: evaluate()'s rollout budget counts the "
                                        "Jacobian's rollouts too (scipy's nfev does not), so it always raises first",
     J + "xǁ_Problemǁresiduals__mutmut_54": "right fill: the rollouts run past the reference contact",
+    # the core re-run of 2026-12-18, offset 2 (an unseen sample of the same code)
+    P + "x_scenes_for__mutmut_2": "surface names are case-insensitive in the registry (the scene holds the "
+                                  "registry's own surface)",
+    J + "x__fast_metrics__mutmut_65": "the peak taken over one more sample after the separation, where the "
+                                      "contact force has already fallen to ~0, far below the peak",
     P + "x_tuned__mutmut_76": "contact_damping dropped: the fit's C is 0, the engine's default",
     P + "x_tuned__mutmut_83": "params key: calibrate's params always hold contactDamping (its C, 0 here)",
 }
