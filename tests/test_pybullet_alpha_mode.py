@@ -131,3 +131,20 @@ def test_alpha_mode_names():
     from hertz_head_drop.engines.hertz.alpha_mode import check_alpha_mode
     assert check_alpha_mode("per-speed") == check_alpha_mode("PER_SPEED") == "per_speed"
     assert check_alpha_mode("constant") == "constant"
+
+
+def test_constant_alpha_linear_fit_is_against_the_constant_alpha_law():
+    """The linear (K, C) PyBullet fit in the constant mode: each height's reference is the Hunt-Crossley
+    law with the one alpha (e falling with the impact speed, by the tests' own ODE), not the per-speed
+    target e = 0.75; the fitted contact is then compared with that law (2026-12-18 core survivors)."""
+    scenes = [registry.drop("9mo", "aluminium", h, settings=EngineSettings(timestep_s=DT)) for h in (0.15, 2.0)]
+    eng, params = engines.backend("pybullet").tune("pybullet", scenes, DT, restitution=0.75, alpha_mode="constant")
+    rec = params["restitution"]
+    assert rec["alpha_mode"] == "constant" and rec["alpha_height_m"] == 0.15   # the upper middle alpha of two
+    alpha = rec["alpha_s_per_m"]
+    for s, row in zip(scenes, params["achieved"]):
+        ode_e = hunt_crossley_ode(s.mass_kg, s.stiffness_N_per_m1p5, s.v0_mps, alpha, s.gravity_mps2)["e"]
+        assert row["reference_restitution"] == pytest.approx(ode_e, abs=1e-6), s.drop_height_m
+        assert row["damping_alpha_s_per_m"] == pytest.approx(alpha, rel=1e-12)
+    es = [row["reference_restitution"] for row in params["achieved"]]
+    assert es[0] == pytest.approx(0.75, abs=1e-6) and es[1] < 0.6            # 2 m with 0.15 m's alpha
