@@ -245,3 +245,47 @@ def test_a_head_that_is_the_base_link_is_patched_at_link_index_minus_one(tmp_pat
                         "changeDynamics_per_height"}
     assert (rec["link"], rec["lateralFriction"], rec["file"]) == ("head", 0.5, str(tmp_path / "out.urdf"))
     assert (rec["exported_contactStiffness"], rec["exported_mass_kg"], rec["exported_timestep_s"]) == (1.0e5, 1.5, None)
+
+
+# ---- survivors of an unseen 1/10 sample (offset 5) of 2026-12-18 ----------------------------------
+@pytest.mark.parametrize("geometry, rpy, xyz, z_low", [
+    ('<capsule radius="0.05" length="0.12"/>', (0, 0, 0), (0, 0, 0), 0.11),     # upright: half length + radius
+    ('<sphere radius="0.06"/>', (0, 0, 0), (0.01, -0.02, 0.03), 0.03)])          # a frame offset 3 cm up
+def test_the_rebuilt_shape_keeps_its_length_and_frame(tmp_path, geometry, rpy, xyz, z_low):
+    """The lowest point below the link origin is the URDF's (capsule: half length + radius; sphere:
+    radius - frame z), and the rebuilt head touches the plane in the first steps there, so the
+    rebuilt shape has the same length and frame offset."""
+    head = isolate_pybullet(_urdf(tmp_path, geometry, rpy=rpy, xyz=xyz), body="head")
+    tr = simulate_pybullet(head, 0.1, 1e-4, 9.81, 0.02)
+    assert tr.info["z_touch_m"] == pytest.approx(z_low, rel=1e-9)
+    assert int(np.argmax(tr.a_mps2 > 0)) <= 3 and tr.x_m.max() < 0.01
+
+
+def test_the_trajectory_starts_at_touchdown_and_its_force_is_m_a(tmp_path):
+    p = tmp_path / "h.urdf"
+    p.write_text(URDF)
+    tr = simulate_pybullet(isolate_pybullet(p, body="head"), 0.3, 1e-4, 9.81, 0.02)
+    assert tr.t_s[0] == 0.0 and tr.x_m[0] == 0.0 and np.allclose(np.diff(tr.t_s), 1e-4, rtol=1e-9, atol=0)
+    np.testing.assert_allclose(tr.force_N, 1.5 * tr.a_mps2, rtol=1e-15, atol=0)
+    assert tr.mass_kg == 1.5
+
+
+def test_the_heads_own_inertia_turns_it(tmp_path):
+    """An off-centre capsule tilts on impact; with its inertia doubled (same mass and shape) it turns
+    clearly less (not half: the tilt changes the contact it turns on): the rebuilt head carries the
+    URDF's inertia, not a floor or a default."""
+    tilts = []
+    for inertia in (0.004, 0.008):
+        p = _urdf(tmp_path, '<capsule radius="0.05" length="0.12"/>')
+        p.write_text(p.read_text().replace('ixx="0.004"', f'ixx="{inertia}"').replace('iyy="0.004"', f'iyy="{inertia}"')
+                     .replace('izz="0.004"', f'izz="{inertia}"'))
+        tr = simulate_pybullet(isolate_pybullet(p, body="head"), 0.3, 1e-4, 9.81, 0.01)
+        tilts.append(tr.info["max_tilt_deg"])
+    assert tilts[0] > 0.2 and 0.3 < tilts[1] / tilts[0] < 0.9, tilts
+
+
+def test_a_plane_shaped_head_is_refused_as_unsupported(tmp_path):
+    with pytest.raises(CheckError) as ei:
+        isolate_pybullet(_urdf(tmp_path, '<plane normal="0 0 1"/>'), body="head")
+    msg = str(ei.value)
+    assert "\n" not in msg and "PyBullet type 6 (unsupported)" in msg and "sphere, box or capsule" in msg

@@ -110,6 +110,16 @@ EXTENDED = {
        for i in (120, 122, 125, 126)},
     "hertz_head_drop.engines.pybullet.user_model.x_simulate_pybullet__mutmut_99": "t_c = 0 always: the drop starts "
         "at touchdown (x[0] = 0, i1 = 1), so the interpolated crossing is t[0] = 0 anyway",
+    **{f"hertz_head_drop.engines.pybullet.user_model.x__build_head__mutmut_{i}": "createMultiBody's basePosition: "
+       "resetBasePositionAndOrientation sets the start [0, 0, z_touch] again before the first step" for i in (158, 167)},
+    "hertz_head_drop.engines.pybullet.user_model.x__build_head__mutmut_202": "the head's restitution not read: "
+        "Bullet combines the two bodies' restitutions as their product and the plane's is 0 (a drop with the "
+        "head's 0.8 and with 0 bit-identical, measured)",
+    "hertz_head_drop.engines.pybullet.user_model.x__shapes__mutmut_40": "a sphere's radius from dims[1]: "
+        "getCollisionShapeData gives a sphere's dims as (r, r, r)",
+    "hertz_head_drop.engines.pybullet.user_model.x_simulate_pybullet__mutmut_76": "the out-of-contact zeroing "
+        "threshold 1e-6 / g for 1e-6 g: both zero the free-flight residual of dvz/dt + g, float noise of at most "
+        "3.4e-12 m/s^2 (measured on four heads at three heights), and no out-of-contact value lies between them",
     "hertz_head_drop.engines.pybullet.user_model.x__shapes__mutmut_72": "asarray without dtype=float: PyBullet's "
         "getCollisionShapeData gives the frame position as a tuple of floats",
     # calibration/protocols.py: the 2026-12-17 run's two timeouts, re-run without the CPU limit 2026-12-18
