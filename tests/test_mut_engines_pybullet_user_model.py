@@ -253,12 +253,14 @@ def test_a_head_that_is_the_base_link_is_patched_at_link_index_minus_one(tmp_pat
     ('<sphere radius="0.06"/>', (0, 0, 0), (0.01, -0.02, 0.03), 0.03)])          # a frame offset 3 cm up
 def test_the_rebuilt_shape_keeps_its_length_and_frame(tmp_path, geometry, rpy, xyz, z_low):
     """The lowest point below the link origin is the URDF's (capsule: half length + radius; sphere:
-    radius - frame z), and the rebuilt head touches the plane in the first steps there, so the
-    rebuilt shape has the same length and frame offset."""
+    radius - frame z), and the rebuilt head just touches the plane there: the force is there in the
+    first steps and grows from ~0 (a shape rebuilt shorter starts in the air, one whose frame
+    offset is lost starts 3 cm into the plane, with a first force far above the impact's peak)."""
     head = isolate_pybullet(_urdf(tmp_path, geometry, rpy=rpy, xyz=xyz), body="head")
     tr = simulate_pybullet(head, 0.1, 1e-4, 9.81, 0.02)
     assert tr.info["z_touch_m"] == pytest.approx(z_low, rel=1e-9)
     assert int(np.argmax(tr.a_mps2 > 0)) <= 3 and tr.x_m.max() < 0.01
+    assert tr.a_mps2[1] < 0.1 * tr.a_mps2.max()
 
 
 def test_the_trajectory_starts_at_touchdown_and_its_force_is_m_a(tmp_path):
