@@ -129,7 +129,12 @@ def test_scheduled_hunt_crossley_default_formula_is_the_exact_alpha():
 def _step_errors(jump_pct, at_lk=-0.03):
     """An evaluator whose peak error is +jump/2 % above ln K = at_lk and -jump/2 % below it (a criterion
     that jumps, as a pulse width quantised by the timestep does): no K meets ROOT_FTOL."""
+    calls = []
+
     def evaluate(lk):
+        calls.append(lk)
+        if len(calls) > 200:                        # a budget, as the fit's own evaluator has
+            raise pf._BudgetExhausted()
         return [{"peak_accel_err_pct": jump_pct / 2 if lk > at_lk else -jump_pct / 2}]
     return evaluate
 
@@ -161,6 +166,8 @@ def test_root_fit_from_a_peak_far_below_steps_up_by_factors_of_four():
 
     def evaluate(lk):
         seen.append(lk)
+        if len(seen) > 50:                           # the fit's own budget: a wrong-way step never ends
+            raise pf._BudgetExhausted()
         return ev(lk)
     with pytest.raises(pf._Done) as done:            # the criterion met within ROOT_FTOL ends the fit
         pf._fit_root(evaluate, "peak_accel", -10.0, 100)
