@@ -73,3 +73,17 @@ def test_a_bad_gravity_lists_its_first_three_bad_values():
         hertz_metrics(1.0, 1e5, 2.0, g)
     assert str(e.value) == "hertz fast: gravity_mps2 must be finite and >= 0, got [-1.0, nan, -2.0]"
     assert np.all(np.isfinite(hertz_metrics(1.0, 1e5, 2.0, np.array([0.0, 0.5]))["hic15"]))
+
+
+def test_scene_metrics_keeps_gravity_during_contact_by_default():
+    """scene_metrics(scene) is the gravity-kept drop (its documented default): the peak of the
+    tests' own ODE with the scene's g, which differs from the g = 0 one by more than the tolerance."""
+    from hertz_head_drop.engines.hertz.fast import scene_metrics
+    from hertz_head_drop.scenes import registry
+    s = registry.drop("neonate", "hard_foam", 0.3)
+    with_g, no_g = (hertz_pulse_ode(s.mass_kg, s.stiffness_N_per_m1p5, s.v0_mps, g, 2)["A"] / G0
+                    for g in (s.gravity_mps2, 0.0))
+    got = scene_metrics(s)
+    assert got == scene_metrics(s, contact_gravity=True)
+    assert got["peak_accel_g"] == pytest.approx(with_g, rel=1e-10)
+    assert abs(with_g / no_g - 1) > 1e-4

@@ -157,8 +157,8 @@ def _from_table(gamma) -> np.ndarray:
     return np.polynomial.chebyshev.chebval(2 * gamma / GAMMA_TABLE_MAX - 1, _table().T)
 
 
-def _hic_at(r, d, c, g, h=None) -> np.ndarray:
-    h = _half_time(r, d, c, g) if h is None else h
+def _hic_at(r, d, c, g, h) -> np.ndarray:
+    """HIC of the window of half-width h (s) centred on the peak, whose ends are at r = x/d."""
     v = _speed(r, d, c, g)
     return (2 * h) ** -1.5 * (2 * (v + g * h) / G_MPS2) ** 2.5
 
@@ -178,7 +178,7 @@ def _r_for_half_time(h_target, d, c, g, r0) -> np.ndarray:
     return 1 - s * s
 
 
-def _fast_block(m, k, v0, g, window_s, use_table: bool = True) -> dict[str, np.ndarray]:
+def _fast_block(m, k, v0, g, window_s, use_table: bool) -> dict[str, np.ndarray]:
     km = k / m
     d = max_compression(km, v0, g)
     A = km * d ** 1.5
