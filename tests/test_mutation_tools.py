@@ -63,9 +63,11 @@ def test_an_unknown_module_is_refused_in_one_line(capsys):
     assert len(err) == 1 and "engines/nope.py" in err[0] and "engines/hertz/fast.py" in err[0]
 
 
-def test_every_n_sample_and_the_module_table(tmp_path):
-    """A hand-made module stage: 9 mutants, exit codes chosen so the counts are known by hand."""
+def test_every_n_sample_and_the_module_table(tmp_path, monkeypatch):
+    """A hand-made module stage: 9 mutants, exit codes chosen so the counts are known by hand (no
+    lock: the listed equivalent is taken as listed)."""
     import json
+    monkeypatch.setattr(ms, "LOCK", tmp_path / "no-lock.json")
     st = tmp_path / "engines.hertz.fast"
     (st / "mutants" / "hertz_head_drop" / "engines" / "hertz").mkdir(parents=True)
     pre = "hertz_head_drop.engines.hertz.fast.x_f__mutmut_"

@@ -45,7 +45,7 @@ EXTENDED = {
                                "either way",
     # compare/protocols.py (a 1/6 sample of the grading and reference functions)
     CPR + "x__uniform__mutmut_47": "asarray without dtype=float: np.interp returns floats of any numeric channel",
-    CPR + "x_grade_pulse__mutmut_90": "trough test res < previous for <=: the first trough below 10 % always has a "
+    CPR + "x_grade_pulse__mutmut_92": "trough test res < previous for <=: the first trough below 10 % always has a "
                                       "strictly higher predecessor (a plateau's first sample is reached from above), "
                                       "so both pick the same i_end",
     # calibration/protocols.py (a 1/8 sample)
@@ -53,7 +53,10 @@ EXTENDED = {
                                              "durations do not depend on the mass (the docstring's rule)",
     CAL + "x_hertz_time_at_or_above_ms__mutmut_21": "x_l > d for >=: at x_l = d the integral runs over [0, 0] and "
                                                     "is 0 as well",
-    CAL + "x_infant_corridor__mutmut_4": "newline=None for '': the CSV has no line breaks inside its fields",
+    CAL + "x_load__mutmut_3": "newline=None for '': protocols.csv has no line breaks inside its fields (checked "
+                              "with the csv module)",
+    CAL + "x_hertz_time_at_or_above_ms__mutmut_42": "the slope of f's u = 0 limit (d^2.5 for d^1.5): QUADPACK's "
+                                                    "Gauss-Kronrod nodes are interior, so quad never evaluates f at u = 0",
     # compare/population.py (a 1/6 sample of the draws and the study)
     POP + "x_study__mutmut_39": "2 / R_surface for 1 / R_surface: both study surfaces are flat (R = inf), so the "
                                 "term is 0 either way",
