@@ -141,3 +141,12 @@ def test_engine_for_keeps_the_exported_solimp_and_takes_the_scenes_mass():
     eng, used = pf.engine_for(doc, _scene())
     assert used["solimp"] == [0.9, 0.95, 0.001, 0.5, 2.0]
     assert eng is not None
+
+
+def test_a_nested_number_is_read_by_its_dotted_path(tmp_path):
+    """_number follows a dotted path through nested objects (the engine_parameters block)."""
+    doc = {"engine_parameters": {"contactStiffness": 2.5e5, "solref": [-0.01, -2.0]}}
+    f = tmp_path / "p.json"
+    assert pf._number(doc, "engine_parameters.contactStiffness", f, "pybullet") == 2.5e5
+    with pytest.raises(pf.ParamsFileError, match=r"missing 'engine_parameters\.contactDamping' for a pybullet"):
+        pf._number(doc, "engine_parameters.contactDamping", f, "pybullet")

@@ -332,3 +332,61 @@ def test_duration_rule_reach_when_reachable_and_with_an_age_group_corridor():
         assert (r["corridor_low_g"], r["corridor_high_g"]) == (lo, hi)
         want = _time_above_ms(0.534, _k_for(0.534, lo, h), h, 20.0)
         assert r["duration_at_low_ms"] == pytest.approx(want, rel=1e-7)
+
+
+# ---- survivors of a fresh 1/10 sample (offset 1) at today's code, 2026-12-18 -------------------------
+def test_time_at_or_above_runs_to_the_end_of_a_record_that_ends_above_the_level():
+    """A record that ends while a is still at or above the level: the stretch runs to the last sample
+    (no interpolation past it)."""
+    t = np.arange(5) * 1e-4
+    a = np.array([0.0, 50.0, 100.0, 100.0, 100.0])
+    assert P._time_at_or_above(t, a, 60.0, 2) == pytest.approx(4e-4 - (1e-4 + 1e-4 * 10 / 50), rel=1e-12)
+
+
+def test_a_jittered_time_base_is_resampled_onto_a_uniform_grid_to_its_end():
+    """Times 1e-4 s apart with a 5e-9 s jitter (5e-5 of a step: more than the 1e-6 relative the CFC
+    recursion tolerates, though below numpy's default absolute 1e-8): resampled, uniformly, over the
+    whole record, the last time included."""
+    rng = np.random.default_rng(3)
+    t = np.arange(200) * 1e-4 + rng.uniform(-5e-9, 5e-9, 200)
+    a = np.sin(t * 3e3)
+    tu, dt, (au,) = P._uniform(t, a)
+    assert dt == pytest.approx(float(np.median(np.diff(t))), rel=0)
+    np.testing.assert_allclose(np.diff(tu), dt, rtol=1e-9, atol=0)
+    assert tu[0] == t[0] and abs(tu[-1] - t[-1]) <= 0.5 * dt and len(tu) == 200
+    np.testing.assert_allclose(au, np.interp(tu, t, a), rtol=0, atol=0)
+    tu2, _, (a2,) = P._uniform(np.arange(200) * 1e-4, a)      # already uniform: kept as given
+    np.testing.assert_array_equal(a2, a)
+
+
+def test_another_cfc_class_filters_with_its_own_cutoff():
+    """A protocol of CFC 180 (as SAE J211 uses for some channels): the graded peak is the CFC 180
+    filtered peak (engines.metrics.cfc_filter at 180), well below the CFC 1000 one of the same pulse."""
+    import dataclasses
+    from hertz_head_drop.engines.metrics import cfc_filter
+    p = dataclasses.replace(CP.get("hybrid2_50m"), cfc=180.0)
+    t, a = _half_sine(235.0)
+    g = P.grade_pulse(p, t, a, 0.254)
+    want = float(np.max(cfc_filter(a, 1 / DT, 180.0)))
+    assert g["cfc"] == 180.0 and g["peak_resultant_g"] == pytest.approx(want, rel=1e-12)
+    assert want < 0.95 * float(np.max(cfc_filter(a, 1 / DT, 1000.0)))
+
+
+def test_ringing_just_above_its_limit_fails_and_an_unended_pulse_names_the_limit():
+    """Hybrid III's ringing limit is 10 % of the peak: a bump of 10.05 % fails it; a record that ends
+    before the main pulse does is not graded, and says the same limit."""
+    p = CP.get("hybrid3_50m")
+    t, a = _half_sine(250.0, bump_frac=0.1005)
+    r = {x["rule"]: x for x in P.grade_pulse(p, t, a, 0.376, filtered=True)["rules"]}["ringing_after_pulse"]
+    assert r["measured"] == pytest.approx(10.05, rel=1e-6) and r["limit"] == "< 10 % of peak" and r["pass"] is False
+    t, a = _half_sine(250.0, n=100)                   # cut at sample 100, mid-pulse
+    r = {x["rule"]: x for x in P.grade_pulse(p, t, a, 0.376, filtered=True)["rules"]}["ringing_after_pulse"]
+    assert r["pass"] is None and r["limit"] == "< 10 % of peak" and math.isnan(r["measured"])
+    assert r["note"] == "not graded: the record ends before the main pulse does"
+
+
+@pytest.mark.parametrize("mass", [0.0, -1.0, math.nan, None])
+def test_a_bad_reference_mass_is_named(mass):
+    with pytest.raises(CP.ProtocolError) as e:
+        P.hertz_reference(CP.get("hybrid3_50m"), mass)
+    assert str(e.value) == f"mass_kg={mass!r}: give the head's mass in kg (> 0), e.g. mass_kg=4.54"

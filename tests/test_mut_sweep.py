@@ -35,3 +35,11 @@ def test_one_drop_is_allowed_and_none_is_refused():
     with pytest.raises(ValueError) as e:
         sweep.population_arrays(0)
     assert str(e.value) == "sweep: n = 0 drops; use n >= 1"
+
+
+def test_a_population_of_one_drop_is_drawn():
+    """n = 1 is the smallest population (n >= 1): one drop, the first of every larger population."""
+    from hertz_head_drop.compare.sweep_population import population_arrays
+    one, five = population_arrays(1, seed=4), population_arrays(5, seed=4)
+    for k, v in one.items():
+        assert len(v) == 1 and v[0] == five[k][0], k

@@ -128,6 +128,8 @@ EXTENDED = {
     # calibration/protocols.py: the 2026-12-17 run's two timeouts, re-run without the CPU limit 2026-12-18
     **{CAL + f"x_hertz_time_at_or_above_ms__mutmut_{i}": "the slope of f's u = 0 limit: QUADPACK's Gauss-Kronrod "
        "nodes are interior, so quad never evaluates f at u = 0 (measured: 483 calls, smallest u 9.8e-4)" for i in (36, 43)},
+    "hertz_head_drop.calibration.params_file.x_extrapolation_notes__mutmut_61": "math.isclose without rel_tol: "
+        "its default rel_tol is 1e-09, the value passed",
     # calibration/params_file.py (a 1/6 sample)
     "hertz_head_drop.calibration.params_file.x_load__mutmut_15": "encoding 'UTF-8' for 'utf-8': Python's codec "
                                                                  "names are case-insensitive",

@@ -72,7 +72,8 @@ MODULES: dict[str, tuple[tuple[str, ...] | None, tuple[str, ...]]] = {
     # grading and the Hertz reference (not check_protocol's engine wiring nor the report's text lines)
     "compare/protocols.py": (("x__uniform", "x__time_at_or_above", "x__rule", "x_grade_pulse", "x_hertz_trace",
                               "x_hertz_reference", "x_verdict_word"),
-                             ("tests/test_oracles_protocols.py", "tests/test_protocols.py", "tests/test_issue25b.py")),
+                             ("tests/test_oracles_protocols.py", "tests/test_protocols.py", "tests/test_issue25b.py",
+                              "tests/test_protocols_offaxis.py")),
     # every rule and number (not list_text, the --protocol list text)
     "calibration/protocols.py": (("x__f", "xǁProtocolǁ", "x_infant_corridor", "x_load", "x_get", "x__v0",
                                   "x_hertz_peak_g", "x_k_for_peak", "x_hertz_time_at_or_above_ms",
