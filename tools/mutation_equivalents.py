@@ -65,6 +65,16 @@ EXTENDED = {
     # compare/sweep_population.py (population_arrays, every mutant)
     "hertz_head_drop.compare.sweep_population.x_population_arrays__mutmut_31": "clamp at 5 for 3: Generator.random draws from "
                                                                    "[0, 1), so int(4 u) <= 3 and the clamp never binds",
+    # engines/user_model.py, a fresh 1/10 sample (offset 1) of 2026-12-18
+    "hertz_head_drop.engines.user_model.x_rotation_onto__mutmut_11": "asarray without dtype=float: the division by "
+        "the norm makes floats of any numeric input",
+    **{f"hertz_head_drop.engines.user_model.x_rotation_onto__mutmut_{i}": "the antiparallel branch's helper vector "
+       "twice as long: it is projected and normalised before use, so its length does not matter" for i in (39, 48)},
+    "hertz_head_drop.engines.user_model.x_turn_to_site__mutmut_28": "the upper clamp 2 for 1 on cos(turn): "
+        "rotation_onto's matrices have trace <= 3 (each diagonal entry is 1 plus a non-positive term), so it never "
+        "binds (200000 near-identity rotations checked, none above 1)",
+    "hertz_head_drop.engines.user_model.xǁIsolatedHeadǁstrike_effective_mass_kg__mutmut_15": "asarray without "
+        "dtype=float: ipos is a float vector and enters a float subtraction",
     # engines/user_model.py (a 1/6 sample of the geometry and effective mass)
     "hertz_head_drop.engines.user_model.x_rotation_onto__mutmut_4": "asarray without dtype=float: the division by "
                                                                     "the norm makes floats of any numeric input",
