@@ -316,9 +316,9 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None,
     env = dict(os.environ, MPLBACKEND="Agg")
     if (stage / "selection.json").exists():     # a module stage: its survivors, its (refreshed) tests by default
         if __package__:
-            from tools.mutation_stage import selection
+            from tools.mutation_stage import DESELECT, selection
         else:
-            from mutation_stage import selection
+            from mutation_stage import DESELECT, selection
         names = timeouts(stage) if timeouts_limit_s else [s.split()[0] for s in module_counts(stage)[1]]
         src = json.loads((stage / "selection.json").read_text())["source"]
         if timeouts_limit_s:    # mutmut's own verdict without its CPU limit: the stage's tests as mutmut ran them
@@ -330,6 +330,8 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None,
             for t in tests:     # tests written after the run for its survivors: the checkout's current files
                 if (root / t).exists():
                     shutil.copy2(root / t, stage / "mutants" / t)
+        # the tests mutmut deselected there (a checkout script run by path; a stage has none)
+        tests = tests + [a for t in DESELECT.get(src.removeprefix("hertz_head_drop/"), ()) for a in ("--deselect", t)]
     else:
         names = _survivors(stage, offset)
     _baseline(stage, tests, env)

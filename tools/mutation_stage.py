@@ -86,7 +86,8 @@ MODULES: dict[str, tuple[tuple[str, ...] | None, tuple[str, ...]]] = {
     "compare/population.py": (("x_draws", "x__test_corridors", "x_study"),
                               ("tests/test_population.py", "tests/test_oracles_studies.py")),
     # the sweep's population draws only (its runners and CLI are process plumbing, tested elsewhere)
-    "compare/sweep_population.py": (("x_population_arrays",), ("tests/test_oracles_studies.py",)),
+    # test_mut_sweep.py was written for these draws when they were in compare/sweep.py (before issue 24)
+    "compare/sweep_population.py": (("x_population_arrays",), ("tests/test_oracles_studies.py", "tests/test_mut_sweep.py")),
     # the geometry (not Shape.describe, a text line)
     "engines/head_geometry.py": (("x_quat_to_mat", "x_mat_to_quat", "x_tilt_deg", "x__shape_lowest",
                                   "x__mesh_curvature", "x_radii_from_curvatures", "x_lowest_point",
