@@ -14,6 +14,7 @@ _FLOAT = "asarray without dtype=float: every caller passes float arrays"
 _DEAD_G0 = "the g == 0 branch of the fallback: the fallback needs 1 - 2.5 g/A < 0.05, so g > 0 there"
 EXTENDED = {
     **{F + f"x__dimensionless__mutmut_{i}": _FLOAT for i in (3, 5)},
+    F + "x_max_compression__mutmut_5": _FLOAT + " (the public entry, hertz_metrics, converts its inputs to float first)",
     **{F + f"x__r_star__mutmut_{i}": _FLOAT for i in (3, 5)},
     **{F + f"x__half_time__mutmut_{i}": _FLOAT for i in (4, 6)},
     F + "x__dimensionless__mutmut_9": "0.8 / one for 0.8 * one: one is an array of ones",
