@@ -150,3 +150,18 @@ def test_a_nested_number_is_read_by_its_dotted_path(tmp_path):
     assert pf._number(doc, "engine_parameters.contactStiffness", f, "pybullet") == 2.5e5
     with pytest.raises(pf.ParamsFileError, match=r"missing 'engine_parameters\.contactDamping' for a pybullet"):
         pf._number(doc, "engine_parameters.contactDamping", f, "pybullet")
+
+
+@pytest.mark.parametrize("h0", [0.3, 2.0])
+def test_a_one_height_file_holds_at_that_height_to_one_part_in_a_billion(h0):
+    """A file tuned at one height covers that height only, to 1e-9 (of the height, or of 1 m below
+    1 m): 0.5e-9 off is the same height, 1.5e-9 off is another (a note)."""
+    doc = {"heights_m": [h0], "timestep_s": 1e-4, "mass_kg": None, "surface": None}
+    unit = max(1.0, h0)
+
+    def notes(h):
+        s = registry.drop("neonate", "aluminium", h, settings=EngineSettings(timestep_s=1e-4))
+        return pf.extrapolation_notes(doc, s)
+    assert notes(h0 + 0.5e-9 * unit) == [] and notes(h0 - 0.5e-9 * unit) == []
+    (n,) = notes(h0 + 1.5e-9 * unit)
+    assert n.startswith(f"height {h0 + 1.5e-9 * unit:g} m lies outside the file's tuned heights ({h0:g} m only)")
