@@ -121,6 +121,10 @@ def test_a_patched_file_that_is_not_xml_is_named(tmp_path):
         apply_pybullet(head, {"engine_parameters": {"contactStiffness": 1.0e5, "contactDamping": 0.0},
                               "mass_kg": 1.5, "speed_law": None}, tmp_path / "out.urdf", [0.3])
     assert str(e.value).startswith("check_model: could not parse h.urdf as XML: ")
+    import xml.etree.ElementTree as ET
+    with pytest.raises(ET.ParseError) as pe:                 # the parser's own words follow, on one line
+        ET.fromstring(b"<robot")
+    assert str(e.value) == f"check_model: could not parse h.urdf as XML: {pe.value}"
 
 
 # ---- survivors of the 2026-12-18 re-run (1/10 sample at today's code) -------------------------------
@@ -291,3 +295,16 @@ def test_a_plane_shaped_head_is_refused_as_unsupported(tmp_path):
         isolate_pybullet(_urdf(tmp_path, '<plane normal="0 0 1"/>'), body="head")
     msg = str(ei.value)
     assert "\n" not in msg and "PyBullet type 6 (unsupported)" in msg and "sphere, box or capsule" in msg
+
+
+@pytest.mark.parametrize("h", [0.15, 2.0])       # at 2 m (PyBullet 3.2.7) some steps dip below 0
+def test_the_contact_acceleration_is_never_negative(tmp_path, h):
+    """The plane only pushes: PyBullet's per-step dvz/dt + g of a turned capsule dips below 0 at some
+    steps (rounding, -3e-12 m/s^2, where its base stays below the touchdown height after it has
+    tilted), and the trajectory reports 0 there, and dvz/dt + g elsewhere."""
+    head = isolate_pybullet(_urdf(tmp_path, '<capsule radius="0.05" length="0.12"/>'), body="head")
+    tr = simulate_pybullet(head, h, 1e-4, 9.81, 0.05)
+    raw = np.concatenate([[0.0], np.diff(-tr.v_mps) / 1e-4 + 9.81])
+    inside = tr.x_m > 0
+    np.testing.assert_allclose(tr.a_mps2[inside], np.maximum(raw[inside], 0.0), rtol=1e-12, atol=0)
+    assert tr.a_mps2.min() == 0.0

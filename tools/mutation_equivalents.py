@@ -134,6 +134,20 @@ EXTENDED = {
     "hertz_head_drop.engines.pybullet.user_model.x_simulate_pybullet__mutmut_76": "the out-of-contact zeroing "
         "threshold 1e-6 / g for 1e-6 g: both zero the free-flight residual of dvz/dt + g, float noise of at most "
         "3.4e-12 m/s^2 (measured on four heads at three heights), and no out-of-contact value lies between them",
+    # a second unseen 1/10 sample (offset 3) of 2026-12-18
+    "hertz_head_drop.engines.pybullet.user_model.x__build_head__mutmut_101": "a box's radius 1 for 0: PyBullet "
+        "reads radii only for spheres, capsules and cylinders (a box head's drop bit-identical, measured)",
+    "hertz_head_drop.engines.pybullet.user_model.x__build_head__mutmut_129": "halfExtents [0, 0, 1] for a non-box: "
+        "PyBullet reads halfExtents only for boxes (a sphere-and-capsule body: shape data and drop bit-identical, "
+        "measured)",
+    "hertz_head_drop.engines.pybullet.user_model.x__build_head__mutmut_200": "the restitution default dropped: "
+        "isolate_pybullet's contact always holds the link's restitution (from getDynamicsInfo)",
+    "hertz_head_drop.engines.pybullet.user_model.x__build_head__mutmut_246": "resetBaseVelocity's angular velocity "
+        "None for 0: a new body's is already 0 (four heads' drops bit-identical, measured)",
+    "hertz_head_drop.engines.pybullet.user_model.x__build_head__mutmut_87": "a sphere's radius from dims[1]: "
+        "getCollisionShapeData gives a sphere's dims as (r, r, r)",
+    **{f"hertz_head_drop.engines.pybullet.user_model.x_simulate_pybullet__mutmut_{i}": "t_c = 0 (or t + t_c): the "
+       "drop starts at touchdown (x[0] = 0, i1 = 1), so the interpolated crossing is t[0] = 0" for i in (92, 164)},
     "hertz_head_drop.engines.pybullet.user_model.x__shapes__mutmut_72": "asarray without dtype=float: PyBullet's "
         "getCollisionShapeData gives the frame position as a tuple of floats",
     # calibration/protocols.py: the 2026-12-17 run's two timeouts, re-run without the CPU limit 2026-12-18
