@@ -297,12 +297,12 @@ def test_a_plane_shaped_head_is_refused_as_unsupported(tmp_path):
     assert "\n" not in msg and "PyBullet type 6 (unsupported)" in msg and "sphere, box or capsule" in msg
 
 
-@pytest.mark.parametrize("h", [0.15, 2.0])       # at 2 m (PyBullet 3.2.7) some steps dip below 0
+@pytest.mark.parametrize("h", [0.15, 2.0])
 def test_the_contact_acceleration_is_never_negative(tmp_path, h):
-    """The plane only pushes: PyBullet's per-step dvz/dt + g of a turned capsule dips below 0 at some
-    steps (rounding, -3e-12 m/s^2, where its base stays below the touchdown height after it has
-    tilted), and the trajectory reports 0 there, and dvz/dt + g elsewhere."""
-    head = isolate_pybullet(_urdf(tmp_path, '<capsule radius="0.05" length="0.12"/>'), body="head")
+    """The plane only pushes: the trajectory's a is max(dvz/dt + g, 0) while the base is below its
+    touchdown height. A turned box settling on a face after its impact gives dvz/dt + g a hair below 0
+    at many steps (-1e-13 to -3e-12 m/s^2 with PyBullet 3.2.7), reported as 0."""
+    head = isolate_pybullet(_urdf(tmp_path, '<box size="0.1 0.12 0.14"/>'), body="head")
     tr = simulate_pybullet(head, h, 1e-4, 9.81, 0.05)
     raw = np.concatenate([[0.0], np.diff(-tr.v_mps) / 1e-4 + 9.81])
     inside = tr.x_m > 0
