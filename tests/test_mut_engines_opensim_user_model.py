@@ -45,3 +45,33 @@ def test_the_patch_record_states_simbodys_rule(tmp_path):
     head = isolate_opensim(_osim(tmp_path), body="head")
     rec = apply_opensim(head, {"engine_parameters": {"k_N_per_m1p5": 9.0e5}}, tmp_path / "p.osim")
     assert rec["rule"] == "s = 2^1.5 E_c, E_c = 3 k / (4 sqrt(R_sphere)) on the force's ContactParameters"
+
+
+# ---- survivors of an unseen 1/10 sample (offset 5) of 2026-12-18 ----------------------------------
+def test_a_head_lighter_than_a_kilogram_is_accepted(tmp_path):
+    """An infant head below 1 kg, from the file or given: both are used (only <= 0 is refused)."""
+    import re
+    path = _osim(tmp_path)
+    assert isolate_opensim(path, body="head", mass_kg=0.5).mass_kg == 0.5
+    light = tmp_path / "light.osim"
+    text = path.read_text()
+    assert len(re.findall(r"<mass>2\.2\d*</mass>", text)) == 1
+    light.write_text(re.sub(r"<mass>2\.2\d*</mass>", "<mass>0.8</mass>", text))
+    head = isolate_opensim(light, body="head")
+    assert head.mass_kg == 0.8
+
+
+def test_a_body_without_a_contact_sphere_is_named_with_its_geometry(tmp_path):
+    osim = pytest.importorskip("opensim")
+    model = osim.Model()
+    body = osim.Body("head", 1.5, osim.Vec3(0), osim.Inertia(0.01, 0.01, 0.01))
+    model.addBody(body)
+    model.addJoint(osim.FreeJoint("free", model.getGround(), body))
+    model.addContactGeometry(osim.ContactHalfSpace(osim.Vec3(0), osim.Vec3(0), body, "flat"))
+    model.finalizeConnections()
+    path = tmp_path / "flat.osim"
+    model.printToXML(str(path))
+    with pytest.raises(CheckError) as e:
+        isolate_opensim(path, body="head")
+    assert str(e.value) == ("check_model: body 'head' in flat.osim has no ContactSphere (contact geometry: "
+                            "ContactHalfSpace); the Hunt-Crossley check needs a sphere (geom=NAME picks one)")

@@ -135,3 +135,46 @@ def test_a_box_on_its_edge_is_an_edge_contact():
     assert rec["z_lowest_m"] == pytest.approx(-(0.06 + 0.07) / math.sqrt(2), rel=1e-14)
     assert rec["curvature_note"] == "box edge/corner" and rec["principal_curvatures_per_m"] == [math.inf, math.inf]
     assert lowest_point([box])["curvature_note"] == "box face"
+
+
+# ---- survivors of an unseen 1/10 sample (offset 5) of 2026-12-18 ----------------------------------
+def _saddle():
+    """A mesh patch z = (x^2 - y^2) / (5 cm) on |x| <= 5 cm, 0 <= y <= 5 cm: lowest at its y = 5 cm
+    edge, where it curves up along x (k = +40 /m) and down along y (k = -40 /m)."""
+    x, y = np.meshgrid(np.linspace(-1, 1, 21), np.linspace(0, 1, 11))
+    v = np.c_[x.ravel(), y.ravel(), (x ** 2 - y ** 2).ravel()] * 0.05
+    return Shape(kind="mesh", pos_m=np.zeros(3), rot=np.eye(3), vertices_m=v, name="saddle")
+
+
+def test_a_saddle_shaped_lowest_point_is_no_convex_contact():
+    r = lowest_point([_saddle()])
+    k1, k2 = r["principal_curvatures_per_m"]
+    assert (k1, k2) == (pytest.approx(40.0, rel=1e-9), pytest.approx(-40.0, rel=1e-9))
+    assert r["curvature_note"] == ("mesh: quadric fit to the 40 vertices nearest the lowest; the fitted surface is "
+                                   "concave or saddle-shaped there (a negative curvature): not a convex Hertz point "
+                                   "contact, so its radii are reported as inf")
+    assert r["effective_radius_m"] == math.inf and r["gaussian_radius_m"] == math.inf
+
+
+def test_a_mesh_and_an_upright_cylinder_touch_at_their_lowest_face_centres():
+    """A cube mesh (10 cm, centre 1 cm up) touches with its lowest face: the mean of its four lowest
+    vertices; an upright cylinder with its flat end: the end's centre (no radial direction)."""
+    cube = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], float) * 0.05
+    mesh = Shape(kind="mesh", pos_m=np.array([0.0, 0.0, 0.01]), rot=np.eye(3), vertices_m=cube)
+    np.testing.assert_allclose(lowest_point_body([mesh], np.eye(3)), [0.0, 0.0, -0.04], atol=1e-15)
+    cyl = Shape(kind="cylinder", pos_m=np.zeros(3), rot=np.eye(3), radius_m=0.04, half_length_m=0.06)
+    np.testing.assert_allclose(lowest_point_body([cyl], np.eye(3)), [0.0, 0.0, -0.06], atol=1e-15)
+
+
+@pytest.mark.parametrize("deg, note", [(90, "cylinder lying: line contact"), (30, "cylinder rim edge"),
+                                       (0, "cylinder upright: flat face")])
+def test_a_cylinders_contact_is_named(deg, note):
+    R = Rotation.from_euler("x", deg, degrees=True).as_matrix()
+    assert lowest_point([Shape(kind="cylinder", pos_m=np.zeros(3), rot=R, radius_m=0.04,
+                               half_length_m=0.06)])["curvature_note"] == note
+
+
+def test_radii_of_a_gentle_curvature():
+    """k1 = k2 = 0.5 /m (radius 2 m, flatter than 1 /m^2 in k1 k2): both radii 2 m."""
+    assert radii_from_curvatures(0.5, 0.5) == (2.0, 2.0)
+    assert radii_from_curvatures(0.5, 2.0) == (pytest.approx(0.8, rel=1e-15), pytest.approx(1.0, rel=1e-15))

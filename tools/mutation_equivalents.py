@@ -106,6 +106,15 @@ EXTENDED = {
     "hertz_head_drop.engines.head_geometry.x_lowest_point__mutmut_46": "'or True' on min(k1, k2) < 0 inside the branch min(k1, k2) < -FLAT_TOL: "
         "already true there",
     "hertz_head_drop.engines.head_geometry.x_lowest_point__mutmut_75": "the inf-curvature case dropped: 1 / inf is 0.0 in Python, the same radius",
+    # an unseen 1/10 sample (offset 5) of 2026-12-18
+    "hertz_head_drop.engines.head_geometry.x__shape_lowest__mutmut_162": "asarray without dtype=float: mesh "
+        "vertices are float arrays (both engines' readers), and R @ v makes floats of any numeric input",
+    "hertz_head_drop.engines.head_geometry.x_lowest_point__mutmut_10": "asarray without dtype=float: Rb is a float "
+        "rotation matrix, and only enters float products",
+    "hertz_head_drop.engines.head_geometry.x_radii_from_curvatures__mutmut_9": "the inf case dropped: 2 / inf is 0.0 "
+        "in Python, the same radius",
+    "hertz_head_drop.engines.opensim.user_model.x_simulate_opensim__mutmut_49": "the plane's modulus: the contact "
+        "law is the file's (stiffness given), so the scene's surface modulus enters nothing the drop uses",
     "hertz_head_drop.engines.head_geometry.x_radii_from_curvatures__mutmut_27": "the inf case dropped: 1 / sqrt(inf) is 0.0 in Python, the same radius",
     # engines/pybullet/export_damped.py (a 1/20 sample, 2026-12-18)
     "hertz_head_drop.engines.pybullet.export_damped.x_export_damped__mutmut_1": "the alpha_mode default is "
