@@ -173,3 +173,23 @@ def test_a_head_that_settles_names_the_time_bound():
     with pytest.raises(RuntimeError) as err:
         D.solve(M, K, V0, 50.0 / V0, 9.81)
     assert f"did not end within {bound:.3g} s" in str(err.value)
+
+
+# ---- survivors of an unseen 1/10 sample (offset 5) of 2026-12-18 ----------------------------------
+@pytest.mark.parametrize("e", [1.5, 1.0000001, 0.0, -0.2])
+def test_a_restitution_outside_zero_to_one_is_refused(e):
+    with pytest.raises(D.SceneError) as ei:
+        D._check_e(e)
+    assert str(ei.value).startswith(f"restitution {e!r} is out of range; give a coefficient of restitution in (0, 1]")
+    assert D._check_e(1.0) == 1.0 and D._check_e("0.75") == 0.75
+
+
+def test_the_trajectory_is_evenly_sampled_across_its_segments_and_names_its_stiffness():
+    """The contact's samples run through the event-split segments (peak force, maximum compression)
+    with no dropped sample at their joins: no step more than ~1.5x the contact's own sampling step;
+    info names the stiffness and speed it was run with."""
+    s = registry.drop("neonate", "hard_foam", 0.3)
+    tr = D.DissipativeHertzEngine(restitution=0.6).simulate(s)
+    dt = np.diff(tr.t_s)
+    assert dt.min() > 0 and dt.max() < 1.5 * np.median(dt)
+    assert tr.info["stiffness_N_per_m1p5"] == s.stiffness_N_per_m1p5 and tr.info["v0_mps"] == s.v0_mps

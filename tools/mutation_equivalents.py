@@ -116,6 +116,13 @@ EXTENDED = {
     "hertz_head_drop.engines.opensim.user_model.x_simulate_opensim__mutmut_49": "the plane's modulus: the contact "
         "law is the file's (stiffness given), so the scene's surface modulus enters nothing the drop uses",
     "hertz_head_drop.engines.head_geometry.x_radii_from_curvatures__mutmut_27": "the inf case dropped: 1 / sqrt(inf) is 0.0 in Python, the same radius",
+    # engines/hertz/dissipative.py, an unseen 1/10 sample (offset 5) of 2026-12-18
+    D + "x_exact_alpha__mutmut_19": "the too-high-e threshold 1.000000001 for 1e-9: e <= 1 is checked first and the "
+                                    "elastic law's e is 1 to 1.5e-11 with or without gravity (energy conserved; "
+                                    "measured on five heads), so e - e_el never reaches 1e-9",
+    **{D + f"x_formula_note__mutmut_{i}": "the early None for the exact formula (or the elastic run) skipped: "
+       "the note is None anyway, since the exact alpha's e, and a published formula's at e = 1 (alpha 0), round to "
+       "the asked e" for i in (3, 11)},
     # engines/pybullet/export_damped.py (a 1/20 sample, 2026-12-18)
     "hertz_head_drop.engines.pybullet.export_damped.x_export_damped__mutmut_1": "the alpha_mode default is "
         "never read: its one caller (export.py) always passes the export's own alpha_mode",
