@@ -71,3 +71,34 @@ def test_range_estimate_rows_against_the_ode(gravity):
     assert rows[2]["stiffness_N_per_m1.5"] == pytest.approx(registry.drop("9mo").stiffness_N_per_m1p5, rel=1e-12)
     with pytest.raises(ValueError, match="has no infant group"):
         pm.range_estimate("aprica")
+
+
+# ---- survivors of an unseen 1/10 sample (offset 5) of 2026-12-18 ----------------------------------
+def test_the_model_building_table_rows_against_the_papers_values():
+    """Every group x reading, each row its reading's description, the paper's stated k and E
+    (Results 2, written in PAPER_GROUPS) and the residuals recomputed here from the row's own k and E."""
+    rows = pm.model_building_table()
+    assert len(rows) == len(pm.PAPER_GROUPS) * len(pm.READINGS)
+    for r in rows:
+        _, k_p, e_p = pm.PAPER_GROUPS[r["group"]]
+        assert r["description"] == pm.READINGS[r["reading"]][0]
+        assert (r["paper_stiffness_N_per_m1p5"], r["paper_modulus_Pa"]) == (k_p, e_p)
+        assert r["modulus_residual_pct"] == pytest.approx((r["modulus_Pa"] / e_p - 1) * 100, rel=1e-12)
+        assert r["stiffness_residual_pct"] == pytest.approx((r["stiffness_N_per_m1p5"] / k_p - 1) * 100, rel=1e-12)
+
+
+def test_an_unknown_reading_is_named_with_the_valid_ones():
+    with pytest.raises(ValueError) as e:
+        pm.build_group("9mo", "bogus")
+    assert str(e.value) == f"unknown reading 'bogus'; valid: {', '.join(pm.READINGS)}"
+
+
+def test_range_estimate_rows_carry_their_bands_pulse_width():
+    rows = pm.range_estimate("9mo")
+    tau, sd = pm.GROUP_PULSE_30CM_S["9mo"], pm.GROUP_PULSE_30CM_SD_S["9mo"]
+    want = {"E_low (pulse mean + SD)": tau + sd, "E_mean": tau, "E_high (pulse mean - SD)": tau - sd}
+    assert {r["band"] for r in rows} == set(want) and len(rows) == 6
+    for r in rows:
+        assert set(r) == {"subject", "group", "band", "pulse_width_30cm_ms", "modulus_Pa", "stiffness_N_per_m1.5",
+                          "height_m", "peak_accel_g", "pulse_width_ms"}
+        assert r["pulse_width_30cm_ms"] == pytest.approx(want[r["band"]] * 1e3, rel=1e-15)

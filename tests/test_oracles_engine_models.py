@@ -375,3 +375,18 @@ def test_the_patched_equivalent_sphere_touches_where_the_mesh_does(tmp_path):
     assert (m.geom_contype[g], m.geom_conaffinity[g], m.geom_contype[hg], m.geom_conaffinity[hg]) == (2, 4, 0, 0)
     assert m.body_mass[1] == model0.body_mass[1] == 2.4 and m.geom_group[g] == 3
     assert d.geom_xpos[g][2] - rec["radius_m"] == pytest.approx(_lowest_vertex(m, d, hg)[2], abs=1e-12)
+
+
+def test_an_unnamed_mesh_geom_is_taken_out_of_collision_by_its_index(tmp_path):
+    """A head mesh geom without a name (many exported models have none): the equivalent sphere is
+    added, and that geom (found by its index) is taken out of collision like a named one."""
+    from hertz_head_drop.engines.mujoco.equivalent_sphere import EQUIV_SPHERE, _equivalent_sphere
+    path = _head_xml(tmp_path / "u.xml", '<geom type="mesh" mesh="hm" mass="2.4"/>', mass=None, asset=_mesh_asset())
+    head = iso.isolate_mujoco(path, body="head")
+    spec, _ = load_mujoco_spec(path)
+    _equivalent_sphere(head, spec, head.drop_rot)
+    m = spec.compile()
+    g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, EQUIV_SPHERE)
+    mesh = [i for i in range(m.ngeom) if m.geom_type[i] == mujoco.mjtGeom.mjGEOM_MESH]
+    assert len(mesh) == 1 and (m.geom_contype[mesh[0]], m.geom_conaffinity[mesh[0]]) == (0, 0)
+    assert (m.geom_contype[g], m.geom_conaffinity[g]) == (1, 1)

@@ -123,6 +123,11 @@ EXTENDED = {
     **{D + f"x_formula_note__mutmut_{i}": "the early None for the exact formula (or the elastic run) skipped: "
        "the note is None anyway, since the exact alpha's e, and a published formula's at e = 1 (alpha 0), round to "
        "the asked e" for i in (3, 11)},
+    # calibration/paper_model.py, an unseen 1/10 sample (offset 5) of 2026-12-18
+    "hertz_head_drop.calibration.paper_model.x_range_estimate__mutmut_21": "the base scene at 1.3 m for 0.30 m: "
+        "only its stiffness is read, and a scene's stiffness does not depend on its drop height",
+    "hertz_head_drop.calibration.paper_model.x_stiffness_from_pulse__mutmut_40": "a wider Brent bracket (ln k0 + 3 "
+        "for + 2): the pulse width is monotonic in k, so the same root",
     # engines/pybullet/export_damped.py (a 1/20 sample, 2026-12-18)
     "hertz_head_drop.engines.pybullet.export_damped.x_export_damped__mutmut_1": "the alpha_mode default is "
         "never read: its one caller (export.py) always passes the export's own alpha_mode",
