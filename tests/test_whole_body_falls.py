@@ -61,3 +61,25 @@ def test_markdown_says_the_age_mismatch_and_glance_has_one_line_per_setup(quick)
     lines = [x for x in wbf.glance(quick) if x.startswith("- `")]
     assert [x.split("`")[1] for x in lines] == list(wbf.SETUPS[:-1])
     assert all(not math.isnan(float(x.split("peak ")[1].split(" %")[0])) for x in lines)
+
+
+def test_the_rows_departures_notes_and_the_fall_specific_patch(quick):
+    """(Survivors of an unseen sample, 2026-12-18.) Each row's departures are its metrics against the
+    reference row's, recomputed here (0 on the reference itself); rows name the fall's pose; the
+    patch built for this fall, at its touchdown effective mass, follows k x^1.5 at the peak (within
+    5 %) where the isolated export pasted as is is several times off; each setup's own notes reach
+    the section's notes."""
+    df = quick["rows"]
+    assert set(quick) == {"rows", "traces", "notes", "quick"} and quick["quick"] is True
+    label, scenario, pose = wbf.FALLS[0]
+    assert list(df["pose"].unique()) == [pose] and list(df["scenario"].unique()) == [scenario]
+    ref = df.set_index("setup").loc["reference"]
+    for q in ("peak_accel_g", "pulse_width_ms", "max_compression_mm", "hic15"):
+        assert ref[f"{q}_dep_pct"] == 0.0
+        for _, r in df[df.setup != "reference"].iterrows():
+            assert r[f"{q}_dep_pct"] == pytest.approx((r[q] / ref[q] - 1) * 100, rel=1e-9, abs=1e-9), (r.setup, q)
+    rows = df.set_index("setup")
+    assert abs(rows.loc["patch_for_this_fall", "force_law_ratio_at_peak"] - 1) < 0.05
+    assert rows.loc["isolated_export", "force_law_ratio_at_peak"] > 3
+    assert any(n.startswith(f"{label}, isolated_export: this patch was built for an effective mass of")
+               for n in quick["notes"])

@@ -123,6 +123,13 @@ EXTENDED = {
     **{D + f"x_formula_note__mutmut_{i}": "the early None for the exact formula (or the elastic run) skipped: "
        "the note is None anyway, since the exact alpha's e, and a published formula's at e = 1 (alpha 0), round to "
        "the asked e" for i in (3, 11)},
+    # compare/sections/whole_body_falls.py, an unseen 1/10 sample (offset 5) of 2026-12-18
+    "hertz_head_drop.compare.sections.whole_body_falls.x_compute__mutmut_121": "check_fall's timestep dropped: its "
+        "default is DEFAULT_TIMESTEP_S, which is the section's TIMESTEP_S",
+    "hertz_head_drop.compare.sections.whole_body_falls.x_compute__mutmut_194": "the note filter's second prefix: "
+        "'head_contact' already covers 'head_contact_scaled'",
+    "hertz_head_drop.compare.sections.whole_body_falls.x_compute__mutmut_30": "load_params without the engine: "
+        "only the engine check is skipped, and the file is the section's own MuJoCo export",
     # calibration/paper_model.py, an unseen 1/10 sample (offset 5) of 2026-12-18
     "hertz_head_drop.calibration.paper_model.x_range_estimate__mutmut_21": "the base scene at 1.3 m for 0.30 m: "
         "only its stiffness is read, and a scene's stiffness does not depend on its drop height",
