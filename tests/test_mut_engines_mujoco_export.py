@@ -55,3 +55,29 @@ def test_the_verdict_is_the_rows_worst(worst, met):
     cal.achieved = [dict(ROW, max_compression_err_pct=-worst)]
     v = me._record(scene, cal, None, {}, ["export"])["meets_target"]
     assert v["met"] is met and v["worst_err_pct"] == worst and v["worst_metric"] == "max_compression_err_pct"
+
+
+# ---- survivors of an unseen 1/10 sample (offset 5) of 2026-12-18 ----------------------------------
+def test_the_record_keeps_the_restitution_error_and_states_the_mass_rule_and_convergence():
+    row = dict(ROW, reference_restitution=0.75, restitution_err=0.004)
+    cal = _cal()
+    cal.achieved = [row]
+    rec = me._record(registry.drop("9mo", "aluminium", 0.3), cal, None, {}, ["export"])
+    assert rec["achieved"][0]["restitution_err"] == 0.004 and rec["achieved"][0]["reference_restitution"] == 0.75
+    assert rec["mass_scaling"]["rule"] == ("solref = (-S, -D) is per unit effective mass: F = m (d/dmax)^2 S x + "
+                                           "m (d/dmax) D xdot + m d g, so for mass m' use S' = S m/m', D' = D m/m'")
+    assert rec["converged"] is True
+
+
+@pytest.mark.parametrize("met, word", [(True, "meets its target"), (False, "does NOT meet its target")])
+def test_the_status_line_says_whether_the_target_is_met(met, word):
+    record = {"meets_target": {"met": met, "worst_err_pct": 1.234, "tol_pct": 1.0}, "achieved": [dict(ROW)]}
+    assert me._status(record).startswith(f"{word}: worst |error| 1.23 % vs Hertz (tolerance 1 %); achieved ")
+
+
+def test_the_scene_file_carries_the_gravity_it_is_given():
+    """scene_xml's gravity reaches the stand-alone scene's <option gravity>: a Mars drop stays one."""
+    import re
+    xml = me.scene_xml(_cal(), gravity_mps2=3.71)
+    m = re.search(r'gravity="([^"]+)"', xml)
+    assert m and [float(v) for v in m.group(1).split()] == [0.0, 0.0, -3.71]
