@@ -298,3 +298,15 @@ def test_damped_pybullet_message_and_urdf_name(damped_exports, mode):
     doc, urdf = damped_exports[mode]
     assert doc["message"].endswith("; a linear spring-damper cannot follow k x^1.5 (1 + alpha xdot)")
     assert ET.fromstring(urdf.read_text().split("\n", 1)[1]).get("name") == f"{doc['subject']}_head"
+
+
+def test_opensim_two_heights_file_holds_the_upper_middle_c(tmp_path):
+    """With two tuned heights the file's one c is the upper middle of the sorted per-height c's (the
+    median rule of an even count, as the constant-alpha mode's median speed), here 0.15 m's."""
+    require("opensim")
+    from hertz_head_drop.engines.opensim.export import export
+    rec = export("9mo", DT, [0.15, 0.6], tmp_path, restitution=0.75)
+    doc = json.loads(Path(rec["files"]["json"]).read_text())
+    cs = sorted(r["c"] for r in doc["restitution"]["c_per_height"])
+    assert len(cs) == 2 and cs[0] < cs[1]
+    assert doc["restitution"]["dissipation_c_in_file"] == doc["engine_parameters"]["dissipation"] == cs[1]
