@@ -131,7 +131,7 @@ EXTENDED = {
     "hertz_head_drop.compare.sections.whole_body_falls.x_compute__mutmut_30": "load_params without the engine: "
         "only the engine check is skipped, and the file is the section's own MuJoCo export",
     "hertz_head_drop.engines.opensim.export.x_write_osim__mutmut_35": "the free coordinate's lower range -11 m for "
-        "-10 m: OpenSim's forward dynamics does not clamp a coordinate to its range, and a drop stays within 3 m",
+        "-10 m: either range holds every position of a drop from a few metres, clamped or not",
     # calibration/paper_model.py, an unseen 1/10 sample (offset 5) of 2026-12-18
     "hertz_head_drop.calibration.paper_model.x_range_estimate__mutmut_21": "the base scene at 1.3 m for 0.30 m: "
         "only its stiffness is read, and a scene's stiffness does not depend on its drop height",
