@@ -298,6 +298,14 @@ def test_damped_pybullet_message_and_urdf_name(damped_exports, mode):
     doc, urdf = damped_exports[mode]
     assert doc["message"].endswith("; a linear spring-damper cannot follow k x^1.5 (1 + alpha xdot)")
     assert ET.fromstring(urdf.read_text().split("\n", 1)[1]).get("name") == f"{doc['subject']}_head"
+    from hertz_head_drop.engines.pybullet.drop import pybullet_version
+    assert f"with PyBullet {pybullet_version()}" in urdf.read_text()       # the version it was tuned with
+    js = Path(doc["files"]["json"]).read_text()
+    assert js == json.dumps(json.loads(js), indent=2, default=float) + "\n"   # the record as written: indent 2
+    assert len(doc["fits"]) == len(PB_HEIGHTS)
+    for f in doc["fits"]:        # each height's (K, C) fit, with the fit's own verdict
+        assert set(f) == {"height_m", "v0_mps", "contactStiffness", "contactDamping", "converged"}
+        assert isinstance(f["converged"], bool)
 
 
 def test_opensim_two_heights_file_holds_the_upper_middle_c(tmp_path):
