@@ -318,3 +318,21 @@ def test_opensim_two_heights_file_holds_the_upper_middle_c(tmp_path):
     cs = sorted(r["c"] for r in doc["restitution"]["c_per_height"])
     assert len(cs) == 2 and cs[0] < cs[1]
     assert doc["restitution"]["dissipation_c_in_file"] == doc["engine_parameters"]["dissipation"] == cs[1]
+
+
+def test_the_damped_pybullet_records_simulation_count_is_the_drops_it_ran(tmp_path, monkeypatch):
+    """The record's "simulations" is every PyBullet drop the export ran (the per-height (K, C) fits and
+    the constant contact's rows), counted here on the engine itself."""
+    require("pybullet")
+    from hertz_head_drop.engines.pybullet import drop
+    from hertz_head_drop.engines.pybullet.export import export
+    n = [0]
+    real = drop.PybulletEngine.simulate
+
+    def counted(self, scene):
+        n[0] += 1
+        return real(self, scene)
+    monkeypatch.setattr(drop.PybulletEngine, "simulate", counted)
+    rec = export("neonate", DT, [0.15, 0.6], tmp_path, restitution=0.75)
+    doc = json.loads(Path(rec["files"]["json"]).read_text())
+    assert doc["simulations"] == n[0] > len(doc["achieved"])

@@ -68,7 +68,7 @@ def export_damped(name, scenes, timestep_s, heights, out_dir, restitution, dampi
                                        out_dir / f"{stem}_snippet.py")
     ok, worst, worst_e = _diss_ok(rows)
     prov = provenance(argv)
-    meta = _record(name, s0, scenes, timestep_s, heights, law, K, C, lateral_friction, rows)
+    meta = _record(name, s0, scenes, timestep_s, heights, K, C, lateral_friction, rows)
     meta.update({
         "converged": ok, "worst_err_pct": worst, "worst_restitution_err": worst_e,
         "meets_target": {"met": ok, "tol_pct": TOL_DISSIPATIVE_PCT, "worst_err_pct": worst,
@@ -96,7 +96,7 @@ def export_damped(name, scenes, timestep_s, heights, out_dir, restitution, dampi
     return meta
 
 
-def _record(name, s0, scenes, timestep_s, heights, law, K, C, lateral_friction, rows) -> dict[str, Any]:
+def _record(name, s0, scenes, timestep_s, heights, K, C, lateral_friction, rows) -> dict[str, Any]:
     """The damped record's first fields: engine, head, timestep and heights, criterion, settings,
     reference and the constant contact's achieved rows."""
     return {
