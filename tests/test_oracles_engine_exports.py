@@ -336,3 +336,15 @@ def test_the_damped_pybullet_records_simulation_count_is_the_drops_it_ran(tmp_pa
     rec = export("neonate", DT, [0.15, 0.6], tmp_path, restitution=0.75)
     doc = json.loads(Path(rec["files"]["json"]).read_text())
     assert doc["simulations"] == n[0] > len(doc["achieved"])
+
+
+def test_opensim_record_states_simbodys_rule_and_its_integrator(opensim_exports):
+    """(Unseen-sample survivors, 2026-12-18.) The stiffness rule a user applies by hand, word for word,
+    and the integrator block's fields (the max step is the export's timestep)."""
+    for label in ("elastic", "per_speed"):
+        _, doc, _ = opensim_exports[label]
+        assert doc["engine_parameters"]["rule"] == (
+            "set this stiffness on both the head's ContactSphere and the floor's ContactHalfSpace: Simbody combines "
+            "E^(-2/3) = s1^(-2/3) + s2^(-2/3), so E_c = s / 2^1.5 and F = 4/3 E_c sqrt(R) x^1.5 = k x^1.5")
+        assert set(doc["integrator"]) == {"method", "accuracy", "samples_per_pulse", "max_step_s"}
+        assert doc["integrator"]["max_step_s"] == DT and doc["integrator"]["accuracy"] > 0

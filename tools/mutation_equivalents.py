@@ -130,6 +130,8 @@ EXTENDED = {
         "'head_contact' already covers 'head_contact_scaled'",
     "hertz_head_drop.compare.sections.whole_body_falls.x_compute__mutmut_30": "load_params without the engine: "
         "only the engine check is skipped, and the file is the section's own MuJoCo export",
+    "hertz_head_drop.engines.opensim.export.x__record__mutmut_152": "the tuner's restitution block's damping_formula "
+        "kept: it is the formula the export passed to the tuner, the value already written",
     "hertz_head_drop.engines.opensim.export.x_write_osim__mutmut_35": "the free coordinate's lower range -11 m for "
         "-10 m: either range holds every position of a drop from a few metres, clamped or not",
     # calibration/paper_model.py, an unseen 1/10 sample (offset 5) of 2026-12-18
