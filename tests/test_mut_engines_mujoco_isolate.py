@@ -71,3 +71,16 @@ def test_a_geoms_density_mass_near_its_light_bodys_is_not_flagged(tmp_path):
     head = isolate_mujoco(p, geom="s")
     assert head.mass_kg == pytest.approx(1050 * 4 / 3 * math.pi * 0.05 ** 3, rel=1e-9)
     assert not any("implausible head mass" in n for n in head.notes)
+
+
+def test_a_drop_without_a_rebound_runs_for_the_gap_fall_and_the_duration_and_names_its_start(head):
+    """(Unseen-sample survivors, 2026-12-18.) A duration shorter than the contact (1 ms of a ~10 ms
+    pulse): no rebound, so the drop runs the gap's free fall, t_gap = (sqrt(v2 + 2 g gap) - sqrt(v2)) / g,
+    plus the duration, one sample per step; the record names the touchdown height."""
+    h, g, dt, gap = 0.3, 9.81, 1e-5, 0.001
+    tr = simulate_mujoco(head, h, dt, g, 0.001, gap_m=gap)
+    v2 = 2 * g * h - 2 * g * gap
+    t_gap = (math.sqrt(v2 + 2 * g * gap) - math.sqrt(v2)) / g
+    assert not tr.info["rebounded"]
+    assert len(tr.t_s) == int(math.ceil((t_gap + 0.001) / dt)) + 1
+    assert tr.info["z_touch_m"] == pytest.approx(0.07, rel=1e-9)

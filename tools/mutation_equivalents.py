@@ -123,6 +123,8 @@ EXTENDED = {
     **{D + f"x_formula_note__mutmut_{i}": "the early None for the exact formula (or the elastic run) skipped: "
        "the note is None anyway, since the exact alpha's e, and a published formula's at e = 1 (alpha 0), round to "
        "the asked e" for i in (3, 11)},
+    "hertz_head_drop.engines.mujoco.isolate.x_build_mujoco_drop__mutmut_36": "the solver's default is never read: "
+        "isolate_mujoco's options always hold the model's own solver (model_file.py reads o.solver)",
     "hertz_head_drop.compare.reproduce.x_reproduction_table__mutmut_302": "the surface column's default dropped: "
         "the concatenated table always holds Table 11's surface column (NaN elsewhere, then filled)",
     # compare/sections/whole_body_falls.py, an unseen 1/10 sample (offset 5) of 2026-12-18
