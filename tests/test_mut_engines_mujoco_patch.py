@@ -139,3 +139,4 @@ def test_a_model_at_the_tuned_timestep_keeps_it(tmp_path, calls):
     rec = P.apply_mujoco(isolate_mujoco(src, body="head"), _params(), tmp_path / "p.xml")
     assert rec["model_timestep_s"] == rec["patched_timestep_s"] == 1e-4
     assert rec["condim"] == 3 and rec["effective_mass_kg"] == rec["head_mass_kg"]
+    assert rec["mass_rule"] == "re-calibrated on a free sphere of the effective mass, diagexact"   # the rule said
