@@ -195,6 +195,9 @@ def mutation_stage_sources() -> tuple[str, ...]:
 EQUIVALENT, STALE_EQUIVALENTS = _moved(EQUIVALENT)
 
 KILLED = {"killed", "timeout", "segfault"}
+# re-check verdicts that are not re-run: a kill (or a wall-clock timeout, a kill too) stays one; a
+# survivor is run again, since tests written after it may kill it
+RECHECK_FINAL = {"killed", "timeout"}
 # mutmut 3.8's exit-code meanings (mutmut.stats.status_by_exit_code), copied so that the module table
 # can be read (and tested) without mutmut installed; tests/test_mutation_tools.py compares them when it is
 STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests", 2: "check was interrupted by user",
@@ -339,7 +342,7 @@ def recheck(stage: Path, offset: int, tests: list[str], only: str | None = None,
     if one_process and not timeouts_limit_s:
         return _recheck_here(stage, names, tests, done, path)
     for k in names:
-        if done.get(k) == "killed":    # a survivor is re-checked: new tests may kill it
+        if done.get(k) in RECHECK_FINAL:    # a survivor is re-checked: new tests may kill it
             continue
         r = _pytest_in_stage(stage, tests, env, k, timeouts_limit_s)
         done[k] = "timeout" if r is None else _verdict(r.returncode)
@@ -387,7 +390,7 @@ def _recheck_here(stage: Path, names: list[str], tests: list[str], done: dict, p
     import pytest
     os.chdir(stage / "mutants")
     for k in names:
-        if done.get(k) == "killed":
+        if done.get(k) in RECHECK_FINAL:
             continue
         os.environ["MUTANT_UNDER_TEST"] = k
         with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
